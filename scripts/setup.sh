@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Bootstrap the workspace: virtual environment with the pinned wheels (ROS 2 Jazzy from PyPI,
+# MuJoCo, numpy, scipy, ...), then colcon-build src/ into ros_ws/install.
+# Idempotent: each stage is skipped when the hash of its inputs is unchanged.
+set -euo pipefail
+top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+ws="$top/ros_ws"
+venv="$ws/venv"
+python="${PYTHON:-python3.11}"
+command -v "$python" >/dev/null 2>&1 || python=python3
+
+hash_of() { # hash of file contents (paths relative to $top), sorted
+  (cd "$top" && find "$@" -type f ! -path '*/__pycache__/*' ! -name '*.pyc' ! -path '*.egg-info*' -print0 \
+    | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)
+}
+
+# 1. virtual environment + pinned requirements
+req_hash="$(hash_of requirements.txt) $($python --version 2>&1)"
+if [ ! -x "$venv/bin/python" ]; then
+  echo "[setup] creating virtual environment $venv ($($python --version 2>&1))"
+  "$python" -m venv "$venv"
+fi
+touch "$venv/COLCON_IGNORE"
+if [ "$(cat "$venv/.requirements.hash" 2>/dev/null || true)" != "$req_hash" ]; then
+  echo "[setup] installing pinned requirements into $venv"
+  "$venv/bin/python" -m pip install --disable-pip-version-check -q --upgrade pip
+  "$venv/bin/python" -m pip install --disable-pip-version-check -q -r "$top/requirements.txt"
+  echo "$req_hash" > "$venv/.requirements.hash"
+else
+  echo "[setup] requirements unchanged (hash ${req_hash%% *}): nothing to install"
+fi
+
+# 2. colcon build of src/ (ros_ws/src is a symlink to ../src). --symlink-install puts the
+#    package sources themselves on the path, so only packaging files need a rebuild.
+src_hash="$(hash_of $(cd "$top" && ls -d src/*/setup.py src/*/setup.cfg src/*/package.xml src/*/resource)) $req_hash"
+if [ "$(cat "$ws/install/.src.hash" 2>/dev/null || true)" != "$src_hash" ]; then
+  echo "[setup] colcon build of src/ into $ws/install"
+  (
+    cd "$ws"
+    export AMENT_PREFIX_PATH="$venv"
+    export PATH="$venv/bin:$PATH"
+    "$venv/bin/colcon" --log-base log build --symlink-install --build-base build --install-base install \
+      --event-handlers console_cohesion- summary+ status- terminal_title- 2>&1 | grep -v '^$' || exit 1
+  )
+  echo "$src_hash" > "$ws/install/.src.hash"
+else
+  echo "[setup] packaging files in src/ unchanged (hash ${src_hash%% *}): nothing to build"
+fi

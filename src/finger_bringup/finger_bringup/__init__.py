@@ -1,0 +1,1 @@
+"""Graph runner, embedded runner, MCAP recorder, monitor and reports for the tendon-driven finger."""

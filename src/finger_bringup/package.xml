@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>finger_bringup</name>
+  <version>0.1.0</version>
+  <description>Graph runner, embedded runner, MCAP recorder, monitor and reports for the tendon-driven finger.</description>
+  <maintainer email="maintainers@tendon-finger.dev">Tendon finger maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>finger_core</exec_depend>
+  <exec_depend>hand_sim_node</exec_depend>
+  <exec_depend>impedance_controller</exec_depend>
+  <exec_depend>ik_solver</exec_depend>
+  <exec_depend>tendon_controller</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,84 @@
+"""Tendon maps of the finger: τ = R f (Eq. 3), f = 2π τm / d (Eq. 4), Δl = Rᵀ Δθ (Eq. 18)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import linprog
+
+from .errors import ConfigError
+from .geometry import TendonRadii
+
+
+def tendon_matrix(r: TendonRadii = TendonRadii()) -> np.ndarray:
+    """Eq. 3: the (3, 4) matrix R (m) mapping tendon tensions f (4,) N to joint torques τ (3,) N·m.
+
+    Signs as printed: row 1 [r11, r12, -r13, -r14], row 2 [r21, -r22, r23, -r24],
+    row 3 [0, 0, r33, -r34].
+    """
+    return np.array([
+        [r.r1, r.r1, -r.r1, -r.r1],
+        [r.r2, -r.r2, r.r2, -r.r2],
+        [0.0, 0.0, r.r3, -r.r3],
+    ])
+
+
+def joint_torques(R: np.ndarray, f) -> np.ndarray:
+    """Eq. 3: τ = R f, joint torques (3,) N·m from tensions f (4,) N."""
+    return R @ np.asarray(f, dtype=float)
+
+
+def motor_torque(f, pitch: float) -> np.ndarray:
+    """Eq. 4 inverted: motor torque τm = d f / (2π), (4,) N·m, from tensions f (4,) N, pitch d in m."""
+    if not pitch > 0.0:
+        raise ConfigError('tendons.screw_pitch', f'must be > 0 m, got {pitch!r}')
+    return np.asarray(f, dtype=float) * pitch / (2.0 * math.pi)
+
+
+def tension_from_motor_torque(tau_m, pitch: float) -> np.ndarray:
+    """Eq. 4: f = 2π τm / d, tensions (4,) N from motor torques (4,) N·m, pitch d in m."""
+    if not pitch > 0.0:
+        raise ConfigError('tendons.screw_pitch', f'must be > 0 m, got {pitch!r}')
+    return 2.0 * math.pi * np.asarray(tau_m, dtype=float) / pitch
+
+
+def tendon_displacement(R: np.ndarray, dtheta) -> np.ndarray:
+    """Eq. 18: Δl = Rᵀ Δθ, tendon displacements (4,) m from joint offsets (θ1..θ3) (3,) rad.
+
+    A 4-vector Δθ (the paper's four-dimensional column) is accepted; its θ4 entry is
+    ignored because θ4 is driven by the coupling, not by a tendon.
+    """
+    d = np.asarray(dtheta, dtype=float)
+    if d.shape == (4,):
+        d = d[:3]
+    if d.shape != (3,):
+        raise ValueError(f'dtheta must have shape (3,) or (4,), got {d.shape}')
+    return R.T @ d
+
+
+def nullspace_pretension(R: np.ndarray, f_min: float) -> np.ndarray:
+    """Tensions (4,) N in the null space of R (R f = 0) with every entry ≥ f_min > 0.
+
+    The null space of the (3, 4) R is one-dimensional; since the finger is tendon-complete
+    (n + 1 tendons) its basis vector has entries of one sign. Returns the vector scaled so
+    its smallest entry equals ``f_min``.
+    """
+    if not f_min > 0.0:
+        raise ConfigError('tendons.pretension', f'must be > 0 N, got {f_min!r}')
+    _, _, vt = np.linalg.svd(R)
+    n = vt[-1]
+    if np.all(n < 0):
+        n = -n
+    if not np.all(n > 0):
+        raise ConfigError('tendons', 'R has no strictly positive null-space vector: '
+                          'the tendon routing cannot be pretensioned')
+    return n * (f_min / n.min())
+
+
+def min_tensions_for_torque(R: np.ndarray, tau, f_min: float) -> np.ndarray:
+    """Smallest-sum tensions f ≥ f_min (4,) N with R f = τ (3,) N·m (linear programme, scipy)."""
+    res = linprog(np.ones(4), A_eq=R, b_eq=np.asarray(tau, dtype=float),
+                  bounds=[(f_min, None)] * 4, method='highs')
+    if not res.success:
+        raise ValueError(f'no tensions >= {f_min} N produce torque {tau}: {res.message}')
+    return res.x

@@ -1,0 +1,1 @@
+"""MuJoCo simulator of the tendon-driven finger and its environment, and the rclpy node that wraps it."""

@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ik_solver</name>
+  <version>0.1.0</version>
+  <description>Inverse kinematics of the tendon-driven finger (Eqs. 13-17) and its rclpy node.</description>
+  <maintainer email="maintainers@tendon-finger.dev">Tendon finger maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>finger_core</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""Tendon position controller (Eq. 18) and its rclpy node."""
