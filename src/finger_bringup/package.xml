@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>finger_core</exec_depend>
+  <exec_depend>finger_ros</exec_depend>
   <exec_depend>hand_sim_node</exec_depend>
   <exec_depend>impedance_controller</exec_depend>
   <exec_depend>ik_solver</exec_depend>

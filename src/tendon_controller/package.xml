@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>finger_core</exec_depend>
+  <exec_depend>finger_ros</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
 

@@ -1,0 +1,94 @@
+"""Loading YAML configuration with errors that name the file and the key.
+
+Parameter dataclasses validate themselves; this module only turns files into plain dicts
+and checks structure (unknown keys, types) so a typo is refused, never ignored.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from typing import Any, Mapping
+
+import yaml
+
+from .errors import ConfigError
+
+
+def load_yaml(path: str | os.PathLike) -> dict:
+    """Read a YAML mapping from ``path``; ConfigError (key ``<file>``) if missing or malformed."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise ConfigError('<file>', 'file not found', source=path)
+    try:
+        with open(path, encoding='utf-8') as fh:
+            data = yaml.safe_load(fh)
+    except yaml.YAMLError as exc:
+        raise ConfigError('<file>', f'malformed YAML: {exc}', source=path) from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError('<file>', f'top level must be a mapping, got {type(data).__name__}',
+                          source=path)
+    return data
+
+
+def _check_value(key: str, value: Any, default: Any, source: str | None) -> Any:
+    """Coerce ``value`` to the type of ``default`` (the field's default), or raise."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(key, f'must be a boolean, got {value!r}', source)
+        return value
+    if isinstance(default, int) and not isinstance(default, bool):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(key, f'must be an integer, got {value!r}', source)
+        return value
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(key, f'must be a number, got {value!r}', source)
+        if not math.isfinite(float(value)):
+            raise ConfigError(key, f'must be finite, got {value!r}', source)
+        return float(value)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(key, f'must be a string, got {value!r}', source)
+        return value
+    if isinstance(default, tuple):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(key, f'must be a list of {len(default)} values, got {value!r}', source)
+        if len(default) and len(value) != len(default):
+            raise ConfigError(key, f'must have {len(default)} entries, got {len(value)}', source)
+        return tuple(_check_value(f'{key}[{i}]', v, d, source)
+                     for i, (v, d) in enumerate(zip(value, default))) if len(default) else tuple(value)
+    return value
+
+
+def dataclass_from_dict(cls, data: Mapping | None, prefix: str = '', source: str | None = None):
+    """Build the frozen dataclass ``cls`` from ``data``, refusing unknown keys and wrong types.
+
+    Missing keys take the field defaults; nested dataclass fields recurse. Errors are
+    ConfigError with the dotted key (``prefix.field``) and ``source`` (the file).
+    """
+    data = {} if data is None else data
+    if not isinstance(data, Mapping):
+        raise ConfigError(prefix or '<root>', f'must be a mapping, got {data!r}', source)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        key = f'{prefix}.{unknown[0]}' if prefix else str(unknown[0])
+        raise ConfigError(key, f'unknown key (known: {", ".join(sorted(fields))})', source)
+    kwargs = {}
+    defaults = cls()
+    for name, f in fields.items():
+        key = f'{prefix}.{name}' if prefix else name
+        default = getattr(defaults, name)
+        if dataclasses.is_dataclass(default):
+            kwargs[name] = dataclass_from_dict(type(default), data.get(name), key, source)
+        elif name in data:
+            kwargs[name] = _check_value(key, data[name], default, source)
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        # re-raise with the full dotted key and the file
+        k = exc.key if exc.key.startswith(prefix) or not prefix else f'{prefix}.{exc.key.split(".")[-1]}'
+        raise ConfigError(k, exc.reason, source) from None

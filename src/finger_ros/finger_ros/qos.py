@@ -1,0 +1,23 @@
+"""QoS profiles of the graph's topics, chosen per topic (see README "Topics").
+
+* ``STATE_QOS`` / ``COMMAND_QOS``: reliable, keep-last 100, volatile. In lockstep a lost
+  message would stall the loop, so the loop topics are reliable; depth 100 absorbs bursts.
+  In realtime mode nodes use only the newest sample; an overflow drops the oldest.
+* ``CLOCK_QOS``: reliable keep-last 10 on the publisher side; rclpy's TimeSource subscribes
+  best-effort depth 1, which is compatible.
+* ``LATCHED_QOS``: transient-local depth 1, for slow-changing values (desired wrench).
+"""
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+COMMAND_QOS = STATE_QOS
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE)

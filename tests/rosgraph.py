@@ -1,0 +1,85 @@
+"""Helpers for tests that start real node processes and watch real topics."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from contextlib import contextmanager
+
+from ament_index_python.packages import get_package_prefix
+
+
+def executable(package: str, exe: str) -> str:
+    """Where ``ros2 run <package> <exe>`` looks: <prefix of package>/lib/<package>/<exe>."""
+    return os.path.join(get_package_prefix(package), 'lib', package, exe)
+
+
+def unique_domain_id() -> int:
+    """A ROS domain id for this test process, so concurrent test runs do not see each other."""
+    return 1 + (os.getpid() * 7 + int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:] or 0)) % 100
+
+
+def ros_env(domain_id: int | None = None, **extra) -> dict:
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id if domain_id is not None else unique_domain_id())
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env['PYTHONUNBUFFERED'] = '1'
+    env.update({k: str(v) for k, v in extra.items()})
+    return env
+
+
+def wait_for(condition, timeout: float, interval: float = 0.02, spin=None, message: str = ''):
+    """Poll ``condition()`` until it is truthy or ``timeout`` s pass; returns its value.
+
+    ``spin`` (e.g. ``lambda: executor.spin_once(timeout_sec=interval)``) is called between
+    polls instead of sleeping. Raises AssertionError with ``message`` on timeout.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        value = condition()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise AssertionError(f'timed out after {timeout} s waiting for {message or condition}')
+        if spin is not None:
+            spin()
+        else:
+            time.sleep(interval)
+
+
+def start_process(argv, env, log_path=None) -> subprocess.Popen:
+    out = open(log_path, 'wb') if log_path else subprocess.PIPE
+    return subprocess.Popen(argv, env=env, stdout=out, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+
+
+def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> int:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout)
+    return proc.returncode
+
+
+@contextmanager
+def ros_context(domain_id: int):
+    """An rclpy Context (and a node factory) on ``domain_id`` for the test's own subscribers."""
+    import rclpy
+    from rclpy.context import Context
+    os.environ['ROS_DOMAIN_ID'] = str(domain_id)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+PYTHON = sys.executable
