@@ -6,6 +6,10 @@ if [ ! -f "$_tf_top/ros_ws/install/setup.bash" ]; then
   echo "env.sh: workspace not built; run 'make bootstrap' first" >&2
   return 1 2>/dev/null || exit 1
 fi
+if [ -f /opt/ros/jazzy/setup.bash ] && [ "${USE_SYSTEM_ROS:-0}" = 1 ]; then
+  # shellcheck disable=SC1091
+  source /opt/ros/jazzy/setup.bash
+fi
 export VIRTUAL_ENV="$_tf_venv"
 case ":$PATH:" in *":$_tf_venv/bin:"*) ;; *) export PATH="$_tf_venv/bin:$PATH" ;; esac
 # The venv has the layout of a ROS prefix: it is the underlay. It must be on AMENT_PREFIX_PATH

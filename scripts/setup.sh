@@ -8,6 +8,19 @@ ws="$top/ros_ws"
 venv="$ws/venv"
 python="${PYTHON:-python3.11}"
 command -v "$python" >/dev/null 2>&1 || python=python3
+# USE_SYSTEM_ROS=1 (the Docker image): use an apt-installed ROS 2 Jazzy in /opt/ros/jazzy as
+# the underlay; the venv then sees it (--system-site-packages) and the ros-jazzy-* wheels
+# are skipped from the same pinned requirements file.
+use_system_ros="${USE_SYSTEM_ROS:-0}"
+venv_flags=()
+req_file="$top/requirements.txt"
+if [ "$use_system_ros" = 1 ]; then
+  [ -f /opt/ros/jazzy/setup.bash ] || { echo "[setup] USE_SYSTEM_ROS=1 but /opt/ros/jazzy is missing" >&2; exit 1; }
+  python=python3
+  venv_flags=(--system-site-packages)
+  req_file="$(mktemp)"
+  grep -v -E '^(ros-|colcon-|catkin-pkg)' "$top/requirements.txt" > "$req_file"
+fi
 
 hash_of() { # hash of file contents (paths relative to $top), sorted
   (cd "$top" && find "$@" -type f ! -path '*/__pycache__/*' ! -name '*.pyc' ! -path '*.egg-info*' -print0 \
@@ -18,13 +31,13 @@ hash_of() { # hash of file contents (paths relative to $top), sorted
 req_hash="$(hash_of requirements.txt) $($python --version 2>&1)"
 if [ ! -x "$venv/bin/python" ]; then
   echo "[setup] creating virtual environment $venv ($($python --version 2>&1))"
-  "$python" -m venv "$venv"
+  "$python" -m venv "${venv_flags[@]}" "$venv"
 fi
 touch "$venv/COLCON_IGNORE"
 if [ "$(cat "$venv/.requirements.hash" 2>/dev/null || true)" != "$req_hash" ]; then
   echo "[setup] installing pinned requirements into $venv"
   "$venv/bin/python" -m pip install --disable-pip-version-check -q --upgrade pip
-  "$venv/bin/python" -m pip install --disable-pip-version-check -q -r "$top/requirements.txt"
+  "$venv/bin/python" -m pip install --disable-pip-version-check -q -r "$req_file"
   echo "$req_hash" > "$venv/.requirements.hash"
 else
   echo "[setup] requirements unchanged (hash ${req_hash%% *}): nothing to install"
@@ -37,9 +50,14 @@ if [ "$(cat "$ws/install/.src.hash" 2>/dev/null || true)" != "$src_hash" ]; then
   echo "[setup] colcon build of src/ into $ws/install"
   (
     cd "$ws"
-    export AMENT_PREFIX_PATH="$venv"
+    if [ "$use_system_ros" = 1 ]; then
+      set +u; source /opt/ros/jazzy/setup.bash; set -u
+    else
+      export AMENT_PREFIX_PATH="$venv"
+    fi
     export PATH="$venv/bin:$PATH"
-    "$venv/bin/colcon" --log-base log build --symlink-install --build-base build --install-base install \
+    colcon_bin="$venv/bin/colcon"; [ -x "$colcon_bin" ] || colcon_bin=colcon
+    "$colcon_bin" --log-base log build --symlink-install --build-base build --install-base install \
       --event-handlers console_cohesion- summary+ status- terminal_title- 2>&1 | grep -v '^$' || exit 1
   )
   echo "$src_hash" > "$ws/install/.src.hash"
