@@ -50,7 +50,9 @@ def _ros_value(default):
 def _descriptor(name: str, default, f: dataclasses.Field, owner: str) -> ParameterDescriptor:
     meta = dict(f.metadata) if f.metadata else {}
     desc = meta.get('description') or f'{owner}.{f.name}'
-    d = ParameterDescriptor(name=name, description=desc, dynamic_typing=False)
+    # dynamic typing: an integer in a params file for a float parameter is accepted and the
+    # dataclass coerces it; any other type mismatch is refused by the dataclass, by name
+    d = ParameterDescriptor(name=name, description=desc, dynamic_typing=True)
     rng = meta.get('range')
     if rng is not None and isinstance(default, float):
         d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]))]

@@ -1,0 +1,238 @@
+"""Graph runner: what ``ros2 launch`` would do, for machines without launch.
+
+Starts every node of ``graph_spec.GRAPH`` as its own process through its installed
+executable (``<prefix>/lib/<pkg>/<exe>``, where ``ros2 run`` looks) with the scenario's
+parameters (``--ros-args --params-file``), waits until every node is on the ROS graph,
+supervises them, and stops all of them cleanly (SIGINT, then SIGTERM/SIGKILL after a grace
+period) on Ctrl-C or when the simulator reports the end of the scenario. Exit status: 0 on a
+normal end, 1 if a node died or did not come up (naming which), 2 for a bad configuration
+(before anything starts), 130 on Ctrl-C.
+
+    python -m finger_bringup.graph contact_10k [--record bags/run1] [--mode realtime]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+from finger_core.errors import ConfigError
+
+from .graph_spec import GRAPH, RECORDER, NodeSpec
+from .scenario import Scenario, load_scenario
+
+
+def executable_path(spec: NodeSpec) -> str:
+    from ament_index_python.packages import get_package_prefix
+    return os.path.join(get_package_prefix(spec.package), 'lib', spec.package, spec.executable)
+
+
+@dataclass
+class Proc:
+    spec: NodeSpec
+    popen: subprocess.Popen
+    log_path: str
+    argv: list = field(default_factory=list)
+
+    def tail(self, n: int = 15) -> str:
+        try:
+            with open(self.log_path, 'rb') as fh:
+                lines = fh.read().decode(errors='replace').splitlines()
+            return '\n'.join(lines[-n:])
+        except OSError:
+            return ''
+
+
+class GraphError(RuntimeError):
+    pass
+
+
+class GraphRunner:
+    """Start, watch and stop the node processes of one scenario run."""
+
+    def __init__(self, scenario: Scenario, run_dir: str, record: str | None = None,
+                 extra_params: dict[str, list[str]] | None = None, env: dict | None = None,
+                 start_timeout: float = 60.0, log=print):
+        self.scenario = scenario
+        self.run_dir = run_dir
+        self.record = record
+        self.extra_params = extra_params or {}
+        self.env = dict(os.environ if env is None else env)
+        self.env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        self.env['PYTHONUNBUFFERED'] = '1'
+        self.start_timeout = start_timeout
+        self.procs: list[Proc] = []
+        self.log = log
+        self._stopping = False
+
+    # ------------------------------------------------------------------ start
+    def _argv(self, spec: NodeSpec, params_file: str | None) -> list[str]:
+        argv = [executable_path(spec), '--ros-args', '-r', f'__node:={spec.name}']
+        if params_file:
+            argv += ['--params-file', params_file]
+        for p in self.extra_params.get(spec.name, []):
+            argv += ['-p', p]
+        return argv
+
+    def _spawn(self, spec: NodeSpec, argv: list[str]) -> Proc:
+        log_path = os.path.join(self.run_dir, f'{spec.name}.log')
+        fh = open(log_path, 'wb')
+        popen = subprocess.Popen(argv, env=self.env, stdout=fh, stderr=subprocess.STDOUT,
+                                 start_new_session=True)
+        fh.close()
+        proc = Proc(spec, popen, log_path, argv)
+        self.procs.append(proc)
+        return proc
+
+    def start(self):
+        os.makedirs(self.run_dir, exist_ok=True)
+        files = self.scenario.write_params_files(os.path.join(self.run_dir, 'params'))
+        if self.record:
+            argv = self._argv(RECORDER, None) + ['-p', f'output:={os.path.abspath(self.record)}']
+            self._spawn(RECORDER, argv)
+        # sinks first, the simulator last: it starts stepping once its peers are matched
+        for spec in reversed(GRAPH):
+            self._spawn(spec, self._argv(spec, files[spec.name]))
+        self.wait_until_up()
+
+    def node_names(self) -> set[str]:
+        """Names of the nodes on the ROS graph, seen by a short-lived probe node."""
+        return set(self._probe.get_node_names())
+
+    def wait_until_up(self):
+        import rclpy
+        from rclpy.context import Context
+        ctx = Context()
+        rclpy.init(context=ctx)
+        try:
+            self._probe = rclpy.create_node('graph_runner_probe', context=ctx)
+            want = {p.spec.name for p in self.procs}
+            deadline = time.monotonic() + self.start_timeout
+            while True:
+                dead = self.dead()
+                if dead:
+                    raise GraphError(self._death_report(dead))
+                missing = want - self.node_names()
+                if not missing:
+                    self.log(f'[graph] all nodes up: {", ".join(sorted(want))}')
+                    return
+                if time.monotonic() > deadline:
+                    raise GraphError(f'nodes not up after {self.start_timeout} s: {sorted(missing)}')
+                time.sleep(0.05)
+        finally:
+            if getattr(self, '_probe', None) is not None:
+                self._probe.destroy_node()
+                self._probe = None
+            rclpy.try_shutdown(context=ctx)
+
+    # ------------------------------------------------------------------ supervise
+    def dead(self) -> list[Proc]:
+        return [p for p in self.procs if p.popen.poll() is not None]
+
+    def _death_report(self, dead: list[Proc]) -> str:
+        parts = []
+        for p in dead:
+            rc = p.popen.returncode
+            how = f'killed by signal {-rc}' if rc < 0 else f'exited with status {rc}'
+            parts.append(f'node {p.spec.name} {how}; last lines of {p.log_path}:\n{p.tail()}')
+        return '\n'.join(parts)
+
+    def supervise(self, poll: float = 0.05) -> int:
+        """Block until the scenario ends (0) or a node dies (1)."""
+        sim = next(p for p in self.procs if p.spec.name == 'hand_sim_node')
+        while True:
+            dead = self.dead()
+            if sim in dead and sim.popen.returncode == 0 and len(dead) == 1:
+                self.log(f'[graph] scenario finished ({self.scenario.name})')
+                return 0
+            if dead:
+                self.log(f'[graph] ERROR: {self._death_report(dead)}')
+                return 1
+            time.sleep(poll)
+
+    def stop(self, grace: float = 10.0) -> dict[str, int]:
+        """SIGINT the nodes, then the recorder (so it has every message); escalate if needed."""
+        self._stopping = True
+        nodes = [p for p in self.procs if p.spec is not RECORDER]
+        recorder = [p for p in self.procs if p.spec is RECORDER]
+        for group in (nodes, recorder):
+            for p in group:
+                if p.popen.poll() is None:
+                    p.popen.send_signal(signal.SIGINT)
+            deadline = time.monotonic() + grace
+            for p in group:
+                try:
+                    p.popen.wait(max(0.1, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    self.log(f'[graph] {p.spec.name} did not stop after SIGINT; terminating')
+                    p.popen.terminate()
+                    try:
+                        p.popen.wait(3.0)
+                    except subprocess.TimeoutExpired:
+                        os.killpg(p.popen.pid, signal.SIGKILL)
+                        p.popen.wait()
+        return {p.spec.name: p.popen.returncode for p in self.procs}
+
+
+def run_graph(scenario: Scenario, run_dir: str, record: str | None = None, log=print, **kw) -> int:
+    runner = GraphRunner(scenario, run_dir, record=record, log=log, **kw)
+    interrupted = False
+
+    def on_signal(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, on_signal)
+    try:
+        runner.start()
+        code = runner.supervise()
+    except KeyboardInterrupt:
+        interrupted = True
+        code = 130
+    except GraphError as exc:
+        log(f'[graph] ERROR: {exc}')
+        code = 1
+    finally:
+        codes = runner.stop()
+        signal.signal(signal.SIGTERM, old)
+    bad = {n: c for n, c in codes.items() if c not in (0, None, -signal.SIGINT)}
+    if code == 0 and bad:
+        log(f'[graph] ERROR: nodes exited abnormally: {bad}')
+        code = 1
+    if interrupted:
+        log('[graph] interrupted: all nodes stopped')
+    return code
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='graph', description=__doc__.split('\n\n')[0])
+    ap.add_argument('scenario', help='scenario name (config/scenarios/<name>.yaml) or path')
+    ap.add_argument('--run-dir', default=None, help='where logs and parameter files go')
+    ap.add_argument('--record', default=None, help='record a rosbag2 MCAP bag into this directory')
+    ap.add_argument('--mode', choices=('lockstep', 'realtime'), default=None)
+    ap.add_argument('--delay', type=int, default=None, help='lockstep delay D (>= 1)')
+    ap.add_argument('--duration', type=float, default=None, help='sim seconds (overrides the scenario)')
+    ns = ap.parse_args(argv)
+    overrides: dict = {}
+    if ns.delay is not None:
+        overrides['lockstep_delay'] = ns.delay
+    if ns.duration is not None:
+        overrides['duration'] = ns.duration
+    if ns.mode is not None:
+        overrides.setdefault('hand_sim_node', {})['mode'] = ns.mode
+    try:
+        scenario = load_scenario(ns.scenario, overrides)
+    except ConfigError as exc:
+        print(f'[graph] invalid configuration: {exc}', file=sys.stderr)
+        return 2
+    run_dir = ns.run_dir or tempfile.mkdtemp(prefix=f'graph_{scenario.name}_')
+    print(f'[graph] scenario {scenario.name}: {scenario.duration} s, logs in {run_dir}')
+    return run_graph(scenario, run_dir, record=ns.record)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

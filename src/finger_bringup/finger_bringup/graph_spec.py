@@ -1,0 +1,49 @@
+"""The graph's description, in one place: which nodes run, from which package and executable,
+and which section of a scenario file configures each. The graph runner and
+``launch/finger_graph.launch.py`` (for full ROS 2 installs) are both built from this list."""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    name: str        # ROS node name, also the scenario section and config/<name>.yaml
+    package: str
+    executable: str
+
+
+#: The control loop, in data-flow order (simulator first).
+GRAPH: tuple[NodeSpec, ...] = (
+    NodeSpec('hand_sim_node', 'hand_sim_node', 'hand_sim_node'),
+    NodeSpec('impedance_controller', 'impedance_controller', 'impedance_controller'),
+    NodeSpec('ik_solver', 'ik_solver', 'ik_solver'),
+    NodeSpec('tendon_controller', 'tendon_controller', 'tendon_controller'),
+)
+#: Optional recorder (on by default in the demo).
+RECORDER = NodeSpec('recorder', 'finger_bringup', 'recorder')
+
+#: Sections of a scenario file that are not node parameters.
+SCENARIO_KEYS = ('name', 'description', 'duration', 'lockstep_delay', 'paper', 'metrics')
+
+
+def project_root() -> str:
+    """The repository root: $TENDON_FINGER_ROOT (set by env.sh) or found from this file."""
+    root = os.environ.get('TENDON_FINGER_ROOT')
+    if root and os.path.isdir(os.path.join(root, 'config')):
+        return root
+    here = os.path.dirname(os.path.realpath(__file__))
+    for _ in range(6):
+        if os.path.isdir(os.path.join(here, 'config', 'scenarios')):
+            return here
+        here = os.path.dirname(here)
+    raise FileNotFoundError('cannot find the project root (config/); source env.sh')
+
+
+def config_dir() -> str:
+    return os.path.join(project_root(), 'config')
+
+
+def node_defaults_file(name: str) -> str:
+    return os.path.join(config_dir(), f'{name}.yaml')

@@ -1,0 +1,83 @@
+from dataclasses import dataclass, field
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+
+from finger_core.errors import ConfigError
+from finger_ros.params import DataclassParameters
+
+
+@dataclass(frozen=True)
+class Gains:
+    kp: float = field(default=1.0, metadata={'description': 'proportional gain', 'range': (0.0, 10.0)})
+    axes: tuple = (1.0, 2.0, 3.0)
+
+    def __post_init__(self):
+        if self.kp < 0:
+            raise ConfigError('kp', f'must be >= 0, got {self.kp}')
+
+
+@dataclass(frozen=True)
+class Top:
+    name: str = 'adaptive'
+    gains: Gains = field(default_factory=Gains)
+
+
+@pytest.fixture
+def ctx():
+    c = Context()
+    rclpy.init(context=c, domain_id=99)
+    yield c
+    rclpy.try_shutdown(context=c)
+
+
+def make(ctx, overrides=None, on_change=None):
+    node = rclpy.create_node('p', context=ctx, parameter_overrides=overrides or [],
+                             automatically_declare_parameters_from_overrides=False)
+    return node, DataclassParameters(node, Top, on_change=on_change)
+
+
+def test_declares_dotted_names_with_descriptors(ctx):
+    node, params = make(ctx)
+    try:
+        assert params.value == Top()
+        d = node.describe_parameter('gains.kp')
+        assert d.description == 'proportional gain'
+        assert d.floating_point_range[0].to_value == 10.0
+        assert node.get_parameter('gains.axes').value == [1.0, 2.0, 3.0]
+    finally:
+        node.destroy_node()
+
+
+def test_overrides_are_validated_and_coerced(ctx):
+    node, params = make(ctx, [Parameter('gains.kp', value=3)])  # int for a float: accepted
+    try:
+        assert params.value.gains.kp == 3.0
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('override, key', [
+    (Parameter('gains.kp', value='fast'), 'gains.kp'),
+    (Parameter('gains.axes', value=[1.0, 2.0]), 'gains.axes'),
+    (Parameter('gains.kp', value=20.0), 'gains.kp'),
+])
+def test_bad_overrides_refuse_to_start_naming_the_parameter(ctx, override, key):
+    with pytest.raises(ConfigError) as info:
+        make(ctx, [override])
+    assert key in str(info.value)
+
+
+def test_runtime_change_validated_and_applied(ctx):
+    seen = []
+    node, params = make(ctx, on_change=seen.append)
+    try:
+        r = node.set_parameters([Parameter('gains.kp', value=-1.0)])[0]
+        assert not r.successful and 'kp' in r.reason
+        assert params.value.gains.kp == 1.0 and node.get_parameter('gains.kp').value == 1.0
+        r = node.set_parameters([Parameter('gains.kp', value=2.5)])[0]
+        assert r.successful and params.value.gains.kp == 2.5 and seen[-1].gains.kp == 2.5
+    finally:
+        node.destroy_node()
