@@ -42,7 +42,7 @@ def node_parameter_classes(package: str):
 def validate_node_parameters(package: str, params: dict, source: str, section: str):
     """Build every parameter dataclass of a node from its merged parameters, or raise.
 
-    Returns ``{prefix: instance}``. Keys that no dataclass of the node knows are refused.
+    Returns ``{class name: instance}``. Keys that no dataclass of the node knows are refused.
     """
     classes = node_parameter_classes(package)
     out = {}
@@ -56,8 +56,8 @@ def validate_node_parameters(package: str, params: dict, source: str, section: s
         else:
             sub = {k: v for k, v in params.items() if k in names}
             known |= names
-        out[prefix] = dataclass_from_dict(cls, sub, prefix=f'{section}.{prefix}' if prefix else section,
-                                          source=source)
+        out[cls.__name__] = dataclass_from_dict(cls, sub, prefix=f'{section}.{prefix}' if prefix else section,
+                                                source=source)
     unknown = sorted(set(params) - known)
     if unknown:
         raise ConfigError(f'{section}.{unknown[0]}', 'unknown parameter', source)
@@ -72,12 +72,12 @@ def _plain(v):
     return v
 
 
-def as_parameters(instances: dict) -> dict:
+def as_parameters(package: str, instances: dict) -> dict:
     """Nested ROS parameters (exact types, lists for tuples) from validated dataclasses."""
     import dataclasses
     out: dict = {}
-    for prefix, inst in instances.items():
-        d = _plain(dataclasses.asdict(inst))
+    for prefix, cls in node_parameter_classes(package):
+        d = _plain(dataclasses.asdict(instances[cls.__name__]))
         if prefix:
             out[prefix] = d
         else:
@@ -101,13 +101,16 @@ class Scenario:
     lockstep_delay: int
     source: str
     params: dict          # node name -> merged ROS parameters (nested dicts)
-    config: dict          # node name -> {prefix: validated dataclass}
+    config: dict          # node name -> {dataclass name: validated instance}
     raw: dict
 
     @property
+    def sim_config(self):
+        return self.config['hand_sim_node']['SimConfig']
+
+    @property
     def control_dt(self) -> float:
-        return self.config['hand_sim_node']['physics'].control_dt if 'physics' in self.config['hand_sim_node'] \
-            else 0.001
+        return self.sim_config.physics.control_dt
 
     @property
     def steps(self) -> int:
@@ -168,7 +171,7 @@ def load_scenario(name_or_path: str, overrides: dict | None = None) -> Scenario:
             merged['duration'] = float(duration)
             merged['lockstep_delay'] = int(delay)
         config[spec.name] = validate_node_parameters(spec.package, merged, path, spec.name)
-        params[spec.name] = as_parameters(config[spec.name])
+        params[spec.name] = as_parameters(spec.package, config[spec.name])
     return Scenario(name=str(raw.get('name', os.path.splitext(os.path.basename(path))[0])),
                     description=str(raw.get('description', '')), duration=float(duration),
                     lockstep_delay=int(delay), source=path, params=params, config=config, raw=raw)

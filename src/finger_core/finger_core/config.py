@@ -46,8 +46,8 @@ def _check_value(key: str, value: Any, default: Any, source: str | None) -> Any:
     if isinstance(default, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(key, f'must be a number, got {value!r}', source)
-        if not math.isfinite(float(value)):
-            raise ConfigError(key, f'must be finite, got {value!r}', source)
+        if math.isnan(float(value)):
+            raise ConfigError(key, f'must be a number, got {value!r}', source)
         return float(value)
     if isinstance(default, str):
         if not isinstance(value, str):

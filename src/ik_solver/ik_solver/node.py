@@ -1,12 +1,81 @@
-"""rclpy node `ik_solver` (plumbing only for now; the core is wired in by the graph issue)."""
-from rclpy.node import Node
+"""rclpy node ``ik_solver``: Xr -> θr (Eqs. 13-17).
 
+Subscribes ``/fingertip_reference`` (PointStamped, finger_base); publishes
+``/joint_reference`` (JointState θr, stamped with the input's step) and ``~/status``
+(diagnostic_msgs/DiagnosticStatus, only when the status changes: OK, CLAMPED for an
+unreachable target, NOT_CONVERGED).
+"""
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped
+from sensor_msgs.msg import JointState
+
+from finger_core.errors import InputError
+from finger_core.geometry import BASE_FRAME, JOINT_NAMES
+from finger_ros.conversions import point_to_array
 from finger_ros.node_main import run_node
+from finger_ros.params import DataclassParameters
+from finger_ros.qos import DIAGNOSTICS_QOS, STATE_QOS
+from finger_ros.stage_node import StageNode
+
+from .solver import IKSolver, IKStatus
 
 
-class IkSolverNode(Node):
-    def __init__(self):
-        super().__init__('ik_solver')
+def _point(msg, topic):
+    if msg.header.frame_id not in ('', BASE_FRAME):
+        raise InputError(f'{topic}: frame {msg.header.frame_id!r} is not {BASE_FRAME!r}')
+    return point_to_array(msg, topic)
+
+
+class IkSolverNode(StageNode):
+    def __init__(self, **kwargs):
+        super().__init__('ik_solver', **kwargs)
+        from .solver import IKParams
+        self._params = DataclassParameters(self, IKParams, on_change=self._on_params)
+        self.solver = IKSolver(self._params.value)
+        self._pub = self.create_publisher(JointState, '/joint_reference', STATE_QOS)
+        self._pub_status = self.create_publisher(DiagnosticStatus, '~/status', DIAGNOSTICS_QOS)
+        self.add_input(PointStamped, '/fingertip_reference', _point)
+        self._msg = JointState()
+        self._msg.header.frame_id = BASE_FRAME
+        self._msg.name = list(JOINT_NAMES)
+        self._status = None
+        self._last = None
+        self.clamped = 0
+
+    def _on_params(self, new):
+        prev = self.solver._prev if hasattr(self.solver, '_prev') else None
+        self.solver = IKSolver(new)
+        if prev is not None:
+            self.solver.reset(prev)
+
+    def compute(self, ns, inputs):
+        res = self.solver.solve(inputs['/fingertip_reference'])
+        if res.status is not IKStatus.OK:
+            self.clamped += 1
+        if res.status is not self._status:
+            self._status = res.status
+            level = DiagnosticStatus.OK if res.status is IKStatus.OK else DiagnosticStatus.WARN
+            self._pub_status.publish(DiagnosticStatus(
+                level=level, name='ik_solver', message=res.status.value, hardware_id='tendon_finger',
+                values=[KeyValue(key='residual_m', value=f'{res.residual:.3e}'),
+                        KeyValue(key='stamp_ns', value=str(ns))]))
+            if res.status is not IKStatus.OK:
+                self.warn_throttled('clamped', f'target {inputs["/fingertip_reference"].tolist()} '
+                                    f'{res.status.value}: nearest reachable, residual {res.residual:.2e} m')
+        self._last = res.theta
+        self._publish(ns, res.theta)
+
+    def hold(self, ns):
+        if self._last is not None:
+            self._publish(ns, self._last)
+
+    def _publish(self, ns, theta):
+        m = self._msg
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        m.position = theta.tolist()
+        self._pub.publish(m)
 
 
 def main(args=None):

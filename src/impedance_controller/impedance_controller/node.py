@@ -1,12 +1,106 @@
-"""rclpy node `impedance_controller` (plumbing only for now; the core is wired in by the graph issue)."""
-from rclpy.node import Node
+"""rclpy node ``impedance_controller``: Fe, θe -> Xr (Eqs. 7-11 or a baseline law).
 
+Subscribes ``/joint_states`` (θe, θ̇e) and ``/fingertip_wrench`` (Fe), matched by stamp, and
+``/desired_wrench`` (optional Fd override). Publishes, stamped with the step of its inputs,
+``/fingertip_reference`` (Xr, PointStamped), ``/fingertip_desired`` (Xd, PointStamped),
+``/joint_desired`` (θd, JointState) and ``~/adaptive_state`` (JointState whose named
+entries are the law's monitoring signals: e_x.. force error, g_x.., kp_x.., kv_x.., ...).
+"""
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from sensor_msgs.msg import JointState
+
+from finger_core.errors import InputError
+from finger_core.geometry import BASE_FRAME, JOINT_NAMES
+from finger_ros.conversions import fill_point, named_arrays, wrench_to_array
 from finger_ros.node_main import run_node
+from finger_ros.params import DataclassParameters
+from finger_ros.qos import LATCHED_QOS, STATE_QOS
+from finger_ros.stage_node import StageNode
+
+from .stage import ImpedanceNodeParams, ImpedanceStage
+
+CONTROL_DT = 0.001
+AXES = ('x', 'y', 'z')
 
 
-class ImpedanceControllerNode(Node):
-    def __init__(self):
-        super().__init__('impedance_controller')
+def _joints(msg, topic):
+    a = named_arrays(msg, JOINT_NAMES, topic, fields=('position', 'velocity'),
+                     required=('position', 'velocity'))
+    return a['position'], a['velocity']
+
+
+def _force(msg, topic):
+    if msg.header.frame_id not in ('', BASE_FRAME):
+        raise InputError(f'{topic}: frame {msg.header.frame_id!r} is not {BASE_FRAME!r}')
+    return wrench_to_array(msg, topic)[:3]
+
+
+class ImpedanceControllerNode(StageNode):
+    def __init__(self, **kwargs):
+        super().__init__('impedance_controller', **kwargs)
+        self.declare_parameter('control_dt', CONTROL_DT)
+        dt = float(self.get_parameter('control_dt').value)
+        self._params = DataclassParameters(self, ImpedanceNodeParams, on_change=self._on_params)
+        self.stage = ImpedanceStage(self._params.value, dt)
+        self._dt_ns = int(round(dt * 1e9))
+        self._pub_xr = self.create_publisher(PointStamped, '/fingertip_reference', STATE_QOS)
+        self._pub_xd = self.create_publisher(PointStamped, '/fingertip_desired', STATE_QOS)
+        self._pub_thd = self.create_publisher(JointState, '/joint_desired', STATE_QOS)
+        self._pub_state = self.create_publisher(JointState, '~/adaptive_state', STATE_QOS)
+        self.add_input(JointState, '/joint_states', _joints)
+        self.add_input(WrenchStamped, '/fingertip_wrench', _force)
+        self.create_subscription(WrenchStamped, '/desired_wrench', self._on_desired, LATCHED_QOS)
+        self._m_xr, self._m_xd, self._m_thd, self._m_state = (PointStamped(), PointStamped(),
+                                                              JointState(), JointState())
+        for m in (self._m_xr, self._m_xd, self._m_thd, self._m_state):
+            m.header.frame_id = BASE_FRAME
+        self._m_thd.name = list(JOINT_NAMES)
+        self._last = None
+        self.get_logger().info(f'force law {self._params.value.controller!r}, '
+                               f'Fd = {list(self._params.value.desired_force)} N')
+
+    def _on_params(self, new: ImpedanceNodeParams):
+        self.stage.set_params(new)
+        self.get_logger().info(f'parameters changed: force law {new.controller!r}')
+
+    def _on_desired(self, msg: WrenchStamped):
+        try:
+            self.stage.set_desired_force(_force(msg, '/desired_wrench'))
+        except InputError as exc:
+            self.warn_throttled('desired', f'rejected: {exc}; keeping Fd = {self.stage.fd.tolist()}')
+
+    def compute(self, ns, inputs):
+        theta_e, theta_e_dot = inputs['/joint_states']
+        out = self.stage.step(ns // self._dt_ns, theta_e, theta_e_dot, inputs['/fingertip_wrench'])
+        self._last = out
+        self._publish(ns, out)
+
+    def hold(self, ns):
+        if self._last is not None:
+            self._publish(ns, self._last)
+
+    def _publish(self, ns, out):
+        sec, nsec = divmod(ns, 1_000_000_000)
+        for m in (self._m_xr, self._m_xd, self._m_thd, self._m_state):
+            m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
+        self._pub_xr.publish(fill_point(self._m_xr, out.xr))
+        self._pub_xd.publish(fill_point(self._m_xd, out.xd))
+        self._m_thd.position = out.theta_d.tolist()
+        self._pub_thd.publish(self._m_thd)
+        names, values = [], []
+        for key, v in out.state.items():
+            v = np.atleast_1d(v)
+            if v.size == 3:
+                names += [f'{key}_{a}' for a in AXES]
+            else:
+                names += [key] if v.size == 1 else [f'{key}_{i}' for i in range(v.size)]
+            values += v.tolist()
+        self._m_state.name = names
+        self._m_state.position = values
+        self._pub_state.publish(self._m_state)
 
 
 def main(args=None):

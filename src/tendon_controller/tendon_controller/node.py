@@ -1,12 +1,63 @@
-"""rclpy node `tendon_controller` (plumbing only for now; the core is wired in by the graph issue)."""
-from rclpy.node import Node
+"""rclpy node ``tendon_controller``: θr, θe -> spool commands (Eq. 18 with limits).
 
+Subscribes ``/joint_reference`` (θr) and ``/joint_states`` (θe), matched by stamp; publishes
+``/tendon_commands`` (JointState t1..t4, position = spool command in m, stamped with the
+step of its inputs). Never publishes a NaN: a bad input repeats the last good command.
+"""
+from __future__ import annotations
+
+from sensor_msgs.msg import JointState
+
+from finger_core.geometry import JOINT_NAMES, TENDON_NAMES
+from finger_ros.conversions import named_arrays
 from finger_ros.node_main import run_node
+from finger_ros.params import DataclassParameters
+from finger_ros.qos import COMMAND_QOS, STATE_QOS
+from finger_ros.stage_node import StageNode
+
+from .position_control import TendonControllerParams, TendonPositionController
+
+CONTROL_DT = 0.001
 
 
-class TendonControllerNode(Node):
-    def __init__(self):
-        super().__init__('tendon_controller')
+def _joints(msg, topic):
+    return named_arrays(msg, JOINT_NAMES, topic, fields=('position',))['position']
+
+
+class TendonControllerNode(StageNode):
+    def __init__(self, **kwargs):
+        super().__init__('tendon_controller', **kwargs)
+        self.declare_parameter('control_dt', CONTROL_DT)
+        self.dt = float(self.get_parameter('control_dt').value)
+        self._params = DataclassParameters(self, TendonControllerParams, on_change=self._on_params)
+        self.controller = TendonPositionController(self._params.value)
+        self._pub = self.create_publisher(JointState, '/tendon_commands', COMMAND_QOS)
+        self.add_input(JointState, '/joint_reference', _joints)
+        self.add_input(JointState, '/joint_states', _joints)
+        self._msg = JointState()
+        self._msg.name = list(TENDON_NAMES)
+        self._last = None
+
+    def _on_params(self, new):
+        """New limits/gains while running; the last command and the integral carry over."""
+        old = self.controller
+        self.controller = TendonPositionController(new)
+        self.controller._s, self.controller._int = old._s, old._int
+
+    def compute(self, ns, inputs):
+        s = self.controller.step(inputs['/joint_reference'], inputs['/joint_states'], self.dt)
+        self._last = s
+        self._publish(ns, s)
+
+    def hold(self, ns):
+        if self._last is not None:
+            self._publish(ns, self._last)
+
+    def _publish(self, ns, s):
+        m = self._msg
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        m.position = s.tolist()
+        self._pub.publish(m)
 
 
 def main(args=None):

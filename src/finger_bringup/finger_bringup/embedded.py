@@ -1,0 +1,133 @@
+"""Embedded runner: one scenario in one process, no middleware, the reference for the graph.
+
+    python -m finger_bringup.embedded contact_10k [--out runs/contact_10k] [--controller jung]
+
+Runs the simulator and the three controller cores at 1 kHz (the model's physics sub-steps
+inside each period) with the lockstep delay D of the scenario: the command applied over step
+k -> k+1 is the one computed from the state of step k - D + 1 (the simulator's initial hold
+command before that exists) -- the same schedule as ``hand_sim_node`` in lockstep mode.
+Writes a run directory: ``timeseries.csv``, ``metrics.json``, ``scenario.yaml`` (the merged
+parameters), PNG plots and ``snapshot.png`` (a render at first contact).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections import deque
+
+import numpy as np
+import yaml
+
+from finger_core.errors import ConfigError, FingerError
+
+from .loop import CONTACT_FORCE, ControlStack, make_simulator
+from .scenario import Scenario, load_scenario
+from .timeseries import TimeSeries
+
+
+def record_row(ts: TimeSeries, i: int, st, out, fd):
+    a = out.imp.state
+    ts.set_row(i, k=st.k, t=st.t, theta_d=out.imp.theta_d, theta_e=st.q, theta_r=out.theta_r,
+               xd=out.imp.xd, xe=out.imp.xe, xr=out.imp.xr, fd=fd, fe=st.wrench[:3],
+               spool=st.spool, cmd=out.cmd, tension=st.tension, env=st.env_pose[:3],
+               contact=float(np.linalg.norm(st.wrench[:3]) > CONTACT_FORCE),
+               g=a.get('g', np.full(3, np.nan)), kp=a.get('kp', np.full(3, np.nan)),
+               kv=a.get('kv', np.full(3, np.nan)))
+
+
+def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | None = None,
+                 on_step=None) -> TimeSeries:
+    """Run ``scenario``; returns the time series of steps 0..N (N = duration / control_dt)."""
+    sim = make_simulator(scenario)
+    stack = ControlStack(scenario)
+    n = scenario.steps
+    delay = scenario.lockstep_delay
+    ts = TimeSeries(n + 1)
+    hold = np.asarray(sim.initial_spool_command(), dtype=float)
+    queue: deque = deque()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=n, desc=scenario.name, unit='step', leave=False, mininterval=0.5)
+    rendered = False
+    try:
+        for k in range(n + 1):
+            st = sim.state()
+            out = stack.step(k, st.q, st.qd, st.wrench[:3])
+            record_row(ts, k, st, out, stack.impedance.fd)
+            if on_step is not None:
+                on_step(k, st, out)
+            if snapshot and not rendered and st.in_contact:
+                sim.render(snapshot)
+                rendered = True
+            if k == n:
+                break
+            queue.append(out.cmd)
+            need = k - delay + 1
+            sim.set_spool_command(hold if need < 0 else queue.popleft())
+            sim.step()
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    if snapshot and not rendered:
+        sim.render(snapshot)
+    return ts
+
+
+def write_run(scenario: Scenario, ts: TimeSeries, out_dir: str, metrics: dict | None = None,
+              plots: bool = True) -> dict:
+    from .report import compute_metrics, plot_run
+    os.makedirs(out_dir, exist_ok=True)
+    ts.write_csv(os.path.join(out_dir, 'timeseries.csv'))
+    m = compute_metrics(scenario, ts) if metrics is None else metrics
+    with open(os.path.join(out_dir, 'metrics.json'), 'w', encoding='utf-8') as fh:
+        json.dump(m, fh, indent=2, sort_keys=True, default=float)
+    with open(os.path.join(out_dir, 'scenario.yaml'), 'w', encoding='utf-8') as fh:
+        yaml.safe_dump({'source': scenario.source, 'raw': scenario.raw, 'parameters': scenario.params},
+                       fh, sort_keys=True)
+    if plots:
+        plot_run(scenario, ts, out_dir)
+    return m
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='embedded', description=__doc__.split('\n\n')[0])
+    ap.add_argument('scenario', help='scenario name (config/scenarios/<name>.yaml) or path')
+    ap.add_argument('--out', default=None, help='run directory (default runs/embedded/<scenario>)')
+    ap.add_argument('--controller', default=None, help='force law (adaptive, classical, jung, seraji)')
+    ap.add_argument('--delay', type=int, default=None, help='lockstep delay D (>= 1)')
+    ap.add_argument('--duration', type=float, default=None)
+    ap.add_argument('--no-plots', action='store_true')
+    ns = ap.parse_args(argv)
+    overrides: dict = {}
+    if ns.controller:
+        overrides['impedance_controller'] = {'controller': ns.controller}
+    if ns.delay is not None:
+        overrides['lockstep_delay'] = ns.delay
+    if ns.duration is not None:
+        overrides['duration'] = ns.duration
+    try:
+        scenario = load_scenario(ns.scenario, overrides)
+    except ConfigError as exc:
+        print(f'[embedded] invalid configuration: {exc}', file=sys.stderr)
+        return 2
+    out_dir = ns.out or os.path.join('runs', 'embedded', scenario.name)
+    os.makedirs(out_dir, exist_ok=True)
+    try:
+        ts = run_embedded(scenario, progress=True,
+                          snapshot=None if ns.no_plots else os.path.join(out_dir, 'snapshot.png'))
+    except FingerError as exc:
+        print(f'[embedded] run failed: {exc}', file=sys.stderr)
+        return 3
+    m = write_run(scenario, ts, out_dir, plots=not ns.no_plots)
+    print(json.dumps(m, indent=2, sort_keys=True, default=float))
+    print(f'[embedded] wrote {out_dir}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""Parameters of the ``hand_sim_node`` node (ROS-free, so the graph runner and the embedded
+runner validate a scenario with the same classes the node declares)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from finger_core.errors import ConfigError
+
+from .sim_config import SimConfig
+
+
+@dataclass(frozen=True)
+class SimNodeParams:
+    """Parameters of the node itself (the physics is configured by ``SimConfig``)."""
+
+    mode: str = field(default='lockstep', metadata={
+        'description': "'lockstep' (deterministic, waits for each command) or 'realtime' (wall-clock paced)"})
+    lockstep_delay: int = field(default=1, metadata={
+        'description': 'D >= 1: the command applied over step k->k+1 comes from the state of step k-D+1',
+        'range': (1, 10)})
+    duration: float = field(default=0.0, metadata={
+        'description': 'sim time (s) after which the node finishes and exits 0; 0 runs until stopped',
+        'range': (0.0, 1e6)})
+    expected_state_subscribers: int = field(default=1, metadata={
+        'description': 'lockstep starts once /joint_states has this many matched subscribers',
+        'range': (0, 100)})
+    start_timeout: float = field(default=60.0, metadata={
+        'description': 'wall-clock seconds to wait for the graph before giving up (exit 1)',
+        'range': (0.1, 3600.0)})
+    stall_timeout: float = field(default=2.0, metadata={
+        'description': 'lockstep: wall-clock seconds without the awaited command before the current state is re-sent',
+        'range': (0.05, 3600.0)})
+
+    def __post_init__(self):
+        if self.mode not in ('lockstep', 'realtime'):
+            raise ConfigError('mode', f"must be 'lockstep' or 'realtime', got {self.mode!r}")
+
+
+#: (prefix, dataclass) pairs the node declares as parameters; '' = top level.
+NODE_PARAMETERS = (('', SimNodeParams), ('', SimConfig))
