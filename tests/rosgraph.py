@@ -83,3 +83,66 @@ def ros_context(domain_id: int):
 
 
 PYTHON = sys.executable
+
+
+class Probe:
+    """A test node on its own Context: collects messages of the topics it subscribes to and
+    spins while waiting on conditions (never sleeps blindly)."""
+
+    def __init__(self, domain_id: int, name: str = 'probe'):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        self.messages: dict[str, list] = {}
+
+    def subscribe(self, msg_type, topic: str, qos=None, callback=None):
+        from finger_ros.qos import STATE_QOS
+        self.messages.setdefault(topic, [])
+
+        def cb(msg):
+            self.messages[topic].append(msg)
+            if callback is not None:
+                callback(msg)
+
+        return self.node.create_subscription(msg_type, topic, cb, qos or STATE_QOS)
+
+    def publisher(self, msg_type, topic: str, qos=None):
+        from finger_ros.qos import STATE_QOS
+        return self.node.create_publisher(msg_type, topic, qos or STATE_QOS)
+
+    def spin_once(self, timeout: float = 0.02):
+        self.executor.spin_once(timeout_sec=timeout)
+
+    def wait_for(self, condition, timeout: float, message: str = ''):
+        return wait_for(condition, timeout, spin=self.spin_once, message=message)
+
+    def close(self):
+        import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def node_argv(package: str, exe: str, params_file: str | None = None, *params: str) -> list[str]:
+    argv = [executable(package, exe), '--ros-args']
+    if params_file:
+        argv += ['--params-file', params_file]
+    for p in params:
+        argv += ['-p', p]
+    return argv
+
+
+def config_file(name: str) -> str:
+    return os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'config', f'{name}.yaml')

@@ -75,6 +75,10 @@ class GraphRunner:
         argv = [executable_path(spec), '--ros-args', '-r', f'__node:={spec.name}']
         if params_file:
             argv += ['--params-file', params_file]
+        if spec.name == 'hand_sim_node':
+            # lockstep starts once every subscriber of /joint_states is matched:
+            # impedance_controller and tendon_controller, plus the recorder
+            argv += ['-p', f'expected_state_subscribers:={2 + (1 if self.record else 0)}']
         for p in self.extra_params.get(spec.name, []):
             argv += ['-p', p]
         return argv
@@ -119,7 +123,8 @@ class GraphRunner:
                     raise GraphError(self._death_report(dead))
                 missing = want - self.node_names()
                 if not missing:
-                    self.log(f'[graph] all nodes up: {", ".join(sorted(want))}')
+                    self.log('[graph] all nodes up: ' + ', '.join(
+                        f'{p.spec.name} (pid {p.popen.pid})' for p in self.procs))
                     return
                 if time.monotonic() > deadline:
                     raise GraphError(f'nodes not up after {self.start_timeout} s: {sorted(missing)}')
@@ -216,6 +221,8 @@ def main(argv=None) -> int:
     ap.add_argument('--mode', choices=('lockstep', 'realtime'), default=None)
     ap.add_argument('--delay', type=int, default=None, help='lockstep delay D (>= 1)')
     ap.add_argument('--duration', type=float, default=None, help='sim seconds (overrides the scenario)')
+    ap.add_argument('-p', '--param', action='append', default=[], metavar='NODE:NAME:=VALUE',
+                    help='extra parameter for one node, e.g. hand_sim_node:stall_timeout:=5.0')
     ns = ap.parse_args(argv)
     overrides: dict = {}
     if ns.delay is not None:
@@ -229,9 +236,17 @@ def main(argv=None) -> int:
     except ConfigError as exc:
         print(f'[graph] invalid configuration: {exc}', file=sys.stderr)
         return 2
+    extra: dict[str, list[str]] = {}
+    for item in ns.param:
+        node, sep, rest = item.partition(':')
+        if not sep or ':=' not in rest or node not in {s.name for s in GRAPH} | {RECORDER.name}:
+            print(f'[graph] bad --param {item!r}: expected NODE:NAME:=VALUE', file=sys.stderr)
+            return 2
+        extra.setdefault(node, []).append(rest)
     run_dir = ns.run_dir or tempfile.mkdtemp(prefix=f'graph_{scenario.name}_')
-    print(f'[graph] scenario {scenario.name}: {scenario.duration} s, logs in {run_dir}')
-    return run_graph(scenario, run_dir, record=ns.record)
+    print(f'[graph] scenario {scenario.name}: {scenario.duration} s, logs in {run_dir}', flush=True)
+    return run_graph(scenario, run_dir, record=ns.record, extra_params=extra,
+                     log=lambda m: print(m, flush=True))
 
 
 if __name__ == '__main__':

@@ -209,10 +209,21 @@ class HandSimNode(Node):
             self.get_logger().info(f'{why}; {self.published} states published')
 
     # ---------------------------------------------------------------- start-up
+    #: intermediate topics of the loop that must have a publisher and a subscriber before
+    #: lockstep starts (seen through discovery; the simulator's own endpoints are checked
+    #: by their matched counts)
+    LOOP_TOPICS = ('/fingertip_reference', '/joint_reference')
+
     def _graph_ready(self) -> bool:
         p = self._node_params.value
+        if p.expected_state_subscribers == 0:
+            return self._sub_cmd.get_publisher_count() >= 1
         return (self._pub_joints.get_subscription_count() >= p.expected_state_subscribers
-                and self._sub_cmd.get_publisher_count() >= 1)
+                and self._pub_wrench.get_subscription_count() >= 1
+                and self._sub_cmd.get_publisher_count() >= 1
+                and (p.expected_state_subscribers < 2 or all(
+                    self.count_publishers(t) >= 1 and self.count_subscribers(t) >= 1
+                    for t in self.LOOP_TOPICS)))
 
     def _wait_for_graph(self, executor) -> bool:
         p = self._node_params.value

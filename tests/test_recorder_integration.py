@@ -1,0 +1,541 @@
+"""Recorder acceptance (issue 6, recording half), with the real ``recorder`` executable.
+
+A publisher process (this file run as a script, ``--publish``) publishes every topic of the
+graph (finger_bringup.recorder.GRAPH_TOPICS) at 1 kHz with header stamps k·1 ms and values
+that are a known function of (topic, k), and reports what it sent. The tests check that
+
+1. a 2 s recording opens with two independent readers (rosbags + typestore ROS2_JAZZY, and
+   mcap + mcap_ros2's decoder) and every message decodes to the values published;
+2. per-topic counts in metadata.yaml, in the MCAP summary and the publisher's own counts
+   agree for a 10 s run at 1 kHz (12 topics: 120 000 messages);
+3. after ``kill -9`` mid-run, ``python -m finger_bringup.bag recover`` yields a bag holding
+   every message older than one chunk's duration before the kill;
+4. SIGINT and SIGTERM give a finalized bag; an existing output directory is refused.
+
+Waits are conditions with deadlines, never sleeps; nothing asserts wall-clock time.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import select
+import signal
+import subprocess
+import sys
+import time
+from collections import deque
+from pathlib import Path
+
+import pytest
+
+from finger_bringup.recorder import GRAPH_TOPICS
+
+pytestmark = pytest.mark.integration
+
+STEP_NS = 1_000_000  # 1 ms: the stamp of step k is k * STEP_NS
+JOINTS = ['j1_abduction', 'j2_mcp', 'j3_pip', 'j4_dip']
+TENDONS = ['t1', 't2', 't3', 't4']
+ADAPTIVE = [f'{p}_{a}' for p in ('g', 'kp', 'kv', 'e') for a in 'xyz']
+TOPIC_INDEX = {name: i for i, name in enumerate(GRAPH_TOPICS)}
+
+
+# --------------------------------------------------------------------------------------
+# What the publisher sends: a pure function of (topic, k)
+# --------------------------------------------------------------------------------------
+
+def _value(topic: str, k: int, i: int) -> float:
+    return math.sin(1e-3 * k + 0.7 * i + TOPIC_INDEX[topic]) * (1 + TOPIC_INDEX[topic])
+
+
+def build_message(topic: str, k: int):
+    """The message the publisher sends on ``topic`` at step ``k`` (an rclpy message)."""
+    from builtin_interfaces.msg import Time
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from geometry_msgs.msg import PointStamped, PoseStamped, WrenchStamped
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+
+    ns = k * STEP_NS
+    stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    msgtype = GRAPH_TOPICS[topic]
+    v = lambda i: _value(topic, k, i)  # noqa: E731
+    if msgtype == 'rosgraph_msgs/msg/Clock':
+        return Clock(clock=stamp)
+    if msgtype == 'sensor_msgs/msg/JointState':
+        names = {'/tendon_states': TENDONS, '/tendon_commands': TENDONS,
+                 '/impedance_controller/adaptive_state': ADAPTIVE}.get(topic, JOINTS)
+        msg = JointState(name=list(names), position=[v(i) for i in range(len(names))])
+        if topic != '/tendon_commands':
+            msg.velocity = [v(10 + i) for i in range(len(names))]
+            msg.effort = [v(20 + i) for i in range(len(names))]
+    elif msgtype == 'geometry_msgs/msg/WrenchStamped':
+        msg = WrenchStamped()
+        msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = v(0), v(1), v(2)
+        msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = v(3), v(4), v(5)
+    elif msgtype == 'geometry_msgs/msg/PoseStamped':
+        msg = PoseStamped()
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = v(0), v(1), v(2)
+        half = 0.5 * v(3)
+        msg.pose.orientation.z, msg.pose.orientation.w = math.sin(half), math.cos(half)
+    elif msgtype == 'geometry_msgs/msg/PointStamped':
+        msg = PointStamped()
+        msg.point.x, msg.point.y, msg.point.z = v(0), v(1), v(2)
+    elif msgtype == 'diagnostic_msgs/msg/DiagnosticArray':
+        msg = DiagnosticArray(status=[DiagnosticStatus(
+            level=DiagnosticStatus.OK, name='hand_sim_node', message=f'step {k}',
+            hardware_id='finger', values=[KeyValue(key='k', value=str(k))])])
+    else:  # pragma: no cover - GRAPH_TOPICS changed without this test
+        raise AssertionError(f'no generator for {topic} ({msgtype})')
+    msg.header.stamp = stamp
+    msg.header.frame_id = 'finger_base'
+    return msg
+
+
+def plain(obj):
+    """A decoded message as nested dicts/lists (rclpy, rosbags and mcap_ros2 objects alike)."""
+    if isinstance(obj, (bool, int, float, str)):
+        return obj
+    if isinstance(obj, (bytes, bytearray)):  # rclpy maps `byte` to a 1-byte bytes object
+        return obj[0] if len(obj) == 1 else list(obj)
+    if hasattr(obj, 'get_fields_and_field_types'):  # rclpy
+        names = list(obj.get_fields_and_field_types())
+    elif hasattr(obj, '__dataclass_fields__'):  # rosbags
+        names = [f.name for f in dataclasses.fields(obj)
+                 if f.name != '__msgtype__' and not f.name.isupper()]  # constants
+    elif hasattr(obj, '__slots__') and not isinstance(obj, (list, tuple)):  # mcap_ros2
+        names = [n for n in obj.__slots__ if not n.isupper()]  # constants are upper case
+    else:
+        return [plain(x) for x in obj]  # list, tuple, array.array, numpy array
+    return {n: plain(getattr(obj, n)) for n in names}
+
+
+# --------------------------------------------------------------------------------------
+# The publisher process
+# --------------------------------------------------------------------------------------
+
+def publisher_main(argv) -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument('--steps', type=int, default=0, help='0: until SIGUSR1')
+    parser.add_argument('--rate', type=float, default=1000.0)
+    args = parser.parse_args(argv)
+
+    import rclpy
+    from rclpy.duration import Duration
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import serialize_message
+
+    stop = {'flag': False}
+    signal.signal(signal.SIGUSR1, lambda *_: stop.update(flag=True))
+    rclpy.init()
+    node = rclpy.create_node('recorder_test_publisher')
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    pubs = {}
+    for topic in GRAPH_TOPICS:
+        pubs[topic] = node.create_publisher(type(build_message(topic, 0)), topic, qos)
+    # Messages are built and serialized ahead of time (a head start before "ready", then in
+    # the slack of each 1 ms period), so that publishing itself is cheap and on time.
+    limit = args.steps or 10**9
+    ahead: deque = deque()
+    built = 0
+
+    def build_step(k: int):
+        return [(pubs[t], serialize_message(build_message(t, k))) for t in pubs]
+
+    while built < min(limit, 3000):
+        ahead.append(build_step(built))
+        built += 1
+    deadline = time.monotonic() + 60
+    while any(p.get_subscription_count() < 1 for p in pubs.values()):
+        if time.monotonic() > deadline:
+            print('error: no subscriber', flush=True)
+            return 3
+        rclpy.spin_once(node, timeout_sec=0.01)
+    print('ready', flush=True)
+    counts = {topic: 0 for topic in pubs}
+    period = 1.0 / args.rate
+    start = time.perf_counter()
+    k = late = 0
+    while not stop['flag'] and k < limit:
+        while built < limit and len(ahead) < 5000 and \
+                start + k * period - time.perf_counter() > 0.0005:
+            ahead.append(build_step(built))
+            built += 1
+        if not ahead:
+            ahead.append(build_step(built))
+            built += 1
+        delay = start + k * period - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)
+        elif delay < -period:
+            late += 1
+        for pub, data in ahead.popleft():
+            pub.publish(data)
+        for topic in pubs:
+            counts[topic] += 1
+        k += 1
+        if k % 100 == 0:
+            print(f'progress {k}', flush=True)
+    acked = all(p.wait_for_all_acked(Duration(seconds=30)) for p in pubs.values())
+    print('done ' + json.dumps({'steps': k, 'counts': counts, 'acked': acked, 'late': late,
+                                'elapsed': time.perf_counter() - start}), flush=True)
+    # Stay until told to go, so that the recorder never sees the publishers disappear early.
+    sys.stdin.read()
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+# --------------------------------------------------------------------------------------
+# Helpers for the tests
+# --------------------------------------------------------------------------------------
+
+class Proc:
+    """A child process whose stdout lines are read with deadlines."""
+
+    def __init__(self, argv, env, log: Path | None = None, stdin=False):
+        self.log = log
+        self.p = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE,
+                                  stderr=open(log, 'wb') if log else subprocess.DEVNULL,
+                                  stdin=subprocess.PIPE if stdin else None,
+                                  start_new_session=True)
+        self.lines: list[str] = []
+        self._buf = b''
+
+    def _read_available(self, timeout: float) -> None:
+        ready, _, _ = select.select([self.p.stdout], [], [], timeout)
+        if ready:
+            chunk = os.read(self.p.stdout.fileno(), 65536)
+            if not chunk:
+                raise AssertionError(f'process exited ({self.p.wait()}): {self.tail()}')
+            self._buf += chunk
+            *done, self._buf = self._buf.split(b'\n')
+            self.lines += [d.decode() for d in done]
+
+    def wait_line(self, prefix: str, timeout: float) -> str:
+        deadline = time.monotonic() + timeout
+        seen = 0
+        while True:
+            for line in self.lines[seen:]:
+                if line.startswith(prefix):
+                    return line
+            seen = len(self.lines)
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise AssertionError(f'no line {prefix!r} within {timeout} s: {self.tail()}')
+            self._read_available(min(left, 0.5))
+
+    def tail(self) -> str:
+        text = '\n'.join(self.lines[-5:])
+        if self.log and self.log.exists():
+            text += '\n' + self.log.read_text(errors='replace')[-3000:]
+        return text
+
+    def finish(self, timeout: float = 30.0) -> int:
+        if self.p.stdin:
+            self.p.stdin.close()
+        try:
+            return self.p.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.p.pid, signal.SIGKILL)
+            self.p.wait(10)
+            raise AssertionError(f'process did not exit within {timeout} s: {self.tail()}')
+
+
+@pytest.fixture
+def graph_env():
+    from rosgraph import ros_env, unique_domain_id
+    domain = unique_domain_id()
+    return domain, ros_env(domain)
+
+
+def start_recorder(env, bag: Path, log: Path, *params: str) -> Proc:
+    from rosgraph import executable
+    argv = [executable('finger_bringup', 'recorder'), '--ros-args', '-p', f'output:={bag}']
+    for p in params:
+        argv += ['-p', p]
+    return Proc(argv, env, log)
+
+
+def start_publisher(env, tmp_path: Path, steps: int) -> Proc:
+    return Proc([sys.executable, os.path.abspath(__file__), '--publish', '--steps', str(steps)],
+                env, tmp_path / 'publisher.log', stdin=True)
+
+
+def done_report(pub: Proc, timeout: float) -> dict:
+    report = json.loads(pub.wait_line('done ', timeout)[5:])
+    assert report['acked'], 'publisher: the recorder did not acknowledge every message'
+    return report
+
+
+def stop_recorder(rec: Proc, sig=signal.SIGINT, timeout: float = 60.0) -> None:
+    rec.p.send_signal(sig)
+    rc = rec.finish(timeout)
+    assert rc == 0, f'recorder exited {rc}: {rec.tail()}'
+
+
+def run_recording(tmp_path, env, steps, sig=signal.SIGINT, params=()):
+    """Record ``steps`` published steps, stop the recorder with ``sig``; the publisher's report."""
+    bag = tmp_path / 'bag'
+    rec = start_recorder(env, bag, tmp_path / 'recorder.log', *params)
+    pub = start_publisher(env, tmp_path, steps)
+    try:
+        pub.wait_line('ready', 60)
+        report = done_report(pub, 60 + steps / 200)
+        stop_recorder(rec, sig)
+    finally:
+        for proc in (pub, rec):
+            if proc.p.poll() is None:
+                try:
+                    proc.finish(10) if proc is pub else os.killpg(proc.p.pid, signal.SIGKILL)
+                except (AssertionError, ProcessLookupError):
+                    pass
+    return bag, report
+
+
+def read_rosbags(bag: Path):
+    """[(topic, log_time, decoded)] and the per-topic counts of the reader's connections."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    out = []
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        for conn, timestamp, raw in reader.messages():
+            out.append((conn.topic, timestamp, typestore.deserialize_cdr(raw, conn.msgtype)))
+    return out, counts
+
+
+def read_mcap(bag: Path):
+    """[(topic, log_time, publish_time, decoded)] through mcap + mcap_ros2, and the summary."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    path = next(bag.glob('*.mcap'))
+    out = []
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        for _, channel, message, decoded in reader.iter_decoded_messages():
+            out.append((channel.topic, message.log_time, message.publish_time, decoded))
+    return out, summary
+
+
+def metadata_counts(bag: Path) -> dict[str, int]:
+    import yaml
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return {t['topic_metadata']['name']: t['message_count']
+            for t in meta['topics_with_message_count']}
+
+
+def summary_counts(summary) -> dict[str, int]:
+    return {ch.topic: summary.statistics.channel_message_counts.get(cid, 0)
+            for cid, ch in summary.channels.items()}
+
+
+def check_values(messages, steps_of=None):
+    """Every decoded message equals what the publisher built for its (topic, stamp)."""
+    expected_cache = {}
+    seen: dict[str, set[int]] = {}
+    for topic, log_time, decoded in messages:
+        k, rem = divmod(log_time, STEP_NS)
+        assert rem == 0, f'{topic}: log time {log_time} is not a stamp k·1 ms'
+        key = (topic, k)
+        if key not in expected_cache:
+            expected_cache[key] = plain(build_message(topic, k))
+        got = plain(decoded)
+        assert got == expected_cache[key], f'{topic} step {k}: {got} != {expected_cache[key]}'
+        assert k not in seen.setdefault(topic, set()), f'{topic} step {k} recorded twice'
+        seen[topic].add(k)
+    return seen
+
+
+# --------------------------------------------------------------------------------------
+# The tests
+# --------------------------------------------------------------------------------------
+
+def test_two_readers_decode_every_message_to_the_published_values(tmp_path, graph_env):
+    _, env = graph_env
+    steps = 2000  # 2 s at 1 kHz
+    bag, report = run_recording(tmp_path, env, steps, signal.SIGINT)
+    assert report['counts'] == {t: steps for t in GRAPH_TOPICS}
+
+    messages, conn_counts = read_rosbags(bag)
+    seen = check_values([(t, ts, msg) for t, ts, msg in messages])
+    assert {t: sorted(ks) for t, ks in seen.items()} == \
+        {t: list(range(steps)) for t in GRAPH_TOPICS}
+    assert conn_counts == report['counts']
+
+    mcap_messages, summary = read_mcap(bag)
+    assert all(log == pub for _, log, pub, _ in mcap_messages), 'publish_time != log_time'
+    seen = check_values([(t, log, msg) for t, log, _, msg in mcap_messages])
+    assert {t: len(ks) for t, ks in seen.items()} == report['counts']
+    assert {ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()} \
+        == GRAPH_TOPICS
+    assert {ci.compression for ci in summary.chunk_indexes} == {'zstd'}
+
+
+def test_counts_agree_for_10_s_at_1_khz(tmp_path, graph_env):
+    _, env = graph_env
+    steps = 10_000
+    bag, report = run_recording(tmp_path, env, steps, signal.SIGTERM)
+    published = report['counts']
+    assert published == {t: steps for t in GRAPH_TOPICS}
+    assert metadata_counts(bag) == published
+    _, summary = read_mcap_summary_only(bag)
+    assert summary_counts(summary) == published
+    # Every stamp is there once (the log times are the header stamps k·1 ms).
+    from rosbags.rosbag2 import Reader
+    stamps: dict[str, list[int]] = {t: [] for t in GRAPH_TOPICS}
+    with Reader(bag) as reader:
+        for conn, timestamp, _ in reader.messages():
+            stamps[conn.topic].append(timestamp // STEP_NS)
+    assert {t: sorted(s) for t, s in stamps.items()} == \
+        {t: list(range(steps)) for t in GRAPH_TOPICS}
+    print(f'\n10 s at 1 kHz, {len(GRAPH_TOPICS)} topics: '
+          f'{sum(published.values())} messages, bag {bag_size(bag)} bytes, publisher '
+          f'{report["elapsed"]:.2f} s ({report["late"]} steps >1 ms late); {tail_line(tmp_path / "recorder.log", "finalized")}')
+
+
+def read_mcap_summary_only(bag: Path):
+    from mcap.reader import make_reader
+    path = next(bag.glob('*.mcap'))
+    with open(path, 'rb') as stream:
+        return path, make_reader(stream).get_summary()
+
+
+def bag_size(bag: Path) -> int:
+    return sum(p.stat().st_size for p in bag.iterdir())
+
+
+def tail_line(log: Path, word: str) -> str:
+    lines = [ln for ln in log.read_text(errors='replace').splitlines() if word in ln]
+    return lines[-1] if lines else ''
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_signal_finalizes_the_bag(tmp_path, graph_env, sig):
+    _, env = graph_env
+    bag, report = run_recording(tmp_path, env, 300, sig)
+    path, summary = read_mcap_summary_only(bag)
+    assert summary is not None and summary.statistics is not None
+    assert metadata_counts(bag) == summary_counts(summary) == report['counts']
+    assert sorted(p.name for p in bag.iterdir()) == sorted(['metadata.yaml', path.name])
+    out = subprocess.run([sys.executable, '-m', 'finger_bringup.bag', 'info', str(bag)],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert 'Messages:          3600' in out.stdout
+
+
+def test_existing_output_is_refused(tmp_path, graph_env):
+    _, env = graph_env
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    (bag / 'keep.txt').write_text('precious')
+    rec = start_recorder(env, bag, tmp_path / 'recorder.log')
+    rc = rec.finish(60)
+    assert rc == 2
+    log = (tmp_path / 'recorder.log').read_text()
+    assert 'exists already; refusing to overwrite' in log, log
+    assert sorted(p.name for p in bag.iterdir()) == ['keep.txt']
+
+
+class StatusWatcher:
+    """Subscribes to /recorder/status (the recorder's progress) in this test process."""
+
+    def __init__(self, domain: int):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticStatus
+        from rosgraph import ros_context
+        self._cm = ros_context(domain)
+        ctx = self._cm.__enter__()
+        self.node = rclpy.create_node('recorder_status_watcher', context=ctx)
+        self.latest: dict[str, str] | None = None
+        self.node.create_subscription(DiagnosticStatus, '/recorder/status', self._on, 10)
+        from rclpy.executors import SingleThreadedExecutor
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.node)
+
+    def _on(self, msg) -> None:
+        self.latest = {kv.key: kv.value for kv in msg.values}
+
+    def wait(self, condition, timeout: float, what: str) -> dict:
+        deadline = time.monotonic() + timeout
+        while True:
+            if self.latest is not None and condition(self.latest):
+                return self.latest
+            if time.monotonic() > deadline:
+                raise AssertionError(f'timed out waiting for recorder status: {what}; '
+                                     f'last status {self.latest}')
+            self.executor.spin_once(timeout_sec=0.1)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._cm.__exit__(None, None, None)
+
+
+def test_sigkill_then_recover_keeps_every_completed_chunk(tmp_path, graph_env):
+    domain, env = graph_env
+    bag = tmp_path / 'bag'
+    # chunk_interval 0: chunks end by size only, so the kill really loses the partial chunk.
+    rec = start_recorder(env, bag, tmp_path / 'recorder.log', 'chunk_interval:=0.0')
+    pub = start_publisher(env, tmp_path, 0)
+    watcher = StatusWatcher(domain)
+    try:
+        pub.wait_line('ready', 60)
+        # Mid-run: at least three chunks are complete.
+        watcher.wait(lambda s: int(s['chunks']) >= 3, 120, '3 chunks written')
+        # Stop publishing to know exactly what was sent; wait until the recorder has it all
+        # in memory (its partial chunk), then kill it.
+        pub.p.send_signal(signal.SIGUSR1)
+        report = done_report(pub, 60)
+        total = sum(report['counts'].values())
+        status = watcher.wait(lambda s: int(s['messages']) == total, 60,
+                              f'recorder has taken all {total} messages')
+        os.kill(rec.p.pid, signal.SIGKILL)
+        assert rec.p.wait(30) == -signal.SIGKILL
+    finally:
+        watcher.close()
+        pub.finish(30)
+        if rec.p.poll() is None:
+            os.killpg(rec.p.pid, signal.SIGKILL)
+    durable = int(status['durable_messages'])
+    assert not (bag / 'metadata.yaml').exists()
+
+    info = subprocess.run([sys.executable, '-m', 'finger_bringup.bag', 'info', str(bag)],
+                          capture_output=True, text=True)
+    assert info.returncode == 1 and 'recover' in info.stdout, info.stdout + info.stderr
+
+    out = subprocess.run([sys.executable, '-m', 'finger_bringup.bag', 'recover', str(bag)],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+    mcap_messages, summary = read_mcap(bag)
+    assert summary is not None and len(summary.chunk_indexes) >= 3
+    chunk_span = max(ci.message_end_time - ci.message_start_time
+                     for ci in summary.chunk_indexes) + STEP_NS
+    kill_time = (report['steps'] - 1) * STEP_NS  # the last stamp published before the kill
+    recovered = check_values([(t, log, msg) for t, log, _, msg in mcap_messages])
+    rosbags_messages, conn_counts = read_rosbags(bag)
+    assert len(rosbags_messages) == len(mcap_messages) == sum(conn_counts.values())
+    assert conn_counts == metadata_counts(bag) == summary_counts(summary)
+    for topic in GRAPH_TOPICS:
+        ks = sorted(recovered.get(topic, ()))
+        assert ks == list(range(len(ks))), f'{topic}: recovered steps are not a prefix'
+        older = [k for k in range(report['steps']) if k * STEP_NS <= kill_time - chunk_span]
+        assert set(older) <= set(ks), \
+            f'{topic}: lost a message older than one chunk ({chunk_span} ns) before the kill'
+    # Everything the recorder had in completed chunks before the kill survived.
+    assert len(mcap_messages) >= durable
+    assert len(mcap_messages) <= total
+    print(f'\nSIGKILL after {report["steps"]} steps: {total} published, {durable} in completed '
+          f'chunks at the last status, {len(mcap_messages)} recovered, chunk span '
+          f'{chunk_span / 1e6:.0f} ms')
+
+
+if __name__ == '__main__':
+    if len(sys.argv) > 1 and sys.argv[1] == '--publish':
+        sys.exit(publisher_main(sys.argv[2:]))
+    sys.exit('usage: test_recorder_integration.py --publish [--steps N] [--rate HZ]')
