@@ -1,0 +1,207 @@
+"""Adaptive adjustment part (Eq. 11) and the paper's adaptive impedance controller.
+
+Per axis k (arrays (3,), controller length unit u, default mm; e in N):
+
+    Δx = g + kp e - kv ẋ                          (Eq. 11, ė replaced by -ke ẋ)
+    q  = ωp e - ωv ẋ
+    g  = g0  + α1 ∫ q dt     - σ1 ∫ g dt           ⇔  ġ  =  α1 q    - σ1 g
+    kp = kp0 + β1 ∫ q e dt   - σ2 ∫ kp dt          ⇔  k̇p =  β1 q e  - σ2 kp
+    kv = kv0 - λ1 ∫ q ẋ dt   - σ3 ∫ kv dt          ⇔  k̇v = -λ1 q ẋ  - σ3 kv
+
+and Xr = Xd + Xf + ΔX with Xf from Eq. 8 (``impedance.ImpedanceFilter``).
+
+Signals (``common.ForceController``): e = force_sign·(Fd - Fe) is the applied-force error,
+x = xe - xd. With the default reaction convention this is Eq. 11 *exactly as printed*
+(e = fd - fe, x = xd - xe) applied with one sign, Xr = Xd - (Xf + ΔX); it is the choice
+for which the paper's substitution ė ≈ -ke ẋ holds on a spring (ė = -k ẋe). Literally
+x = xd - xe with the applied-force error makes the kv term anti-damping: it diverges on a
+1-D spring (docs/deviations.md "Controller", test_adaptive.py).
+
+Discretization of the integrals: each of g, kp, kv is the linear first-order ODE above with
+the input (α1 q, β1 q e, -λ1 q ẋ) held over the period (zero-order hold, sampled at the
+current step), integrated exactly: s_k = a s_{k-1} + (1 - a)/σ · input_k, a = exp(-σ dt)
+(→ s_{k-1} + dt · input_k when σ = 0). The σ-leak is therefore exact and unconditionally
+stable, and Δx_k uses the states updated with the current q_k.
+
+Adaptation gate (``gate='contact'``, default): before contact Fe = 0, so e = -Fd and
+∫ q e would wind kp up during the whole free-space approach (and q is dominated by ωv ẋ,
+the rate of the tracking lag), pushing the finger ahead of its trajectory. So the
+integrators run only while the finger is in contact (hysteresis on |Fe|: ``contact_on``,
+``contact_off``) or the desired motion has come to rest after moving (|Ẋd| back to
+<= ``rest_speed``: the approach is over; then an
+unmet force demand makes the law seek the surface, which matters when the desired
+trajectory only grazes it, as in the paper's set-up). Otherwise g, kp, kv are frozen and
+ΔX = g + kp e - kv ẋ is evaluated with the frozen values (ΔX = 0 before the first contact
+with g0 = kp0 = kv0 = 0). ``gate='none'`` adapts at all times, as Eq. 11 literally does.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .common import ForceController, check_common, require
+from .impedance import ImpedanceFilter, check_impedance_fields
+
+ADAPTIVE_GAINS = ('alpha1', 'beta1', 'lambda1', 'sigma1', 'sigma2', 'sigma3', 'omega_p', 'omega_v')
+
+
+@dataclass(frozen=True)
+class AdaptiveParams:
+    """Gains of the adaptive impedance controller; defaults are the paper's (Section 4.1).
+
+    Impedance part (Eq. 7-8): Md, Bd, Kd (3 values or a scalar, > 0) in N·s²/u, N·s/u, N/u.
+    Adaptive part (Eq. 11), in controller units (u = ``length_unit``):
+    ``alpha1`` (u/(N·s)), ``beta1`` (u/(N²·s)), ``lambda1`` (1/(N·u)) adaptation gains >= 0;
+    ``sigma1``, ``sigma2``, ``sigma3`` (1/s) σ-modification leak rates >= 0;
+    ``omega_p`` (dimensionless), ``omega_v`` (N·s/u) weights >= 0 of q = ωp e - ωv ẋ;
+    ``g0`` (u), ``kp0`` (u/N), ``kv0`` (s) initial values.
+    ``length_unit`` 'mm' (paper) or 'm'; ``force_sign`` -1 (Fd, Fe on the fingertip) or +1;
+    ``discretization`` of Eq. 8, 'zoh' or 'tustin'; ``gate`` 'contact' or 'none' with
+    ``contact_on`` >= ``contact_off`` >= 0 N thresholds on |Fe| and ``rest_speed`` >= 0 m/s
+    (see module docstring). ``project``: keep kp in [0, kp_max] (u/N) and kv in [0, kv_max]
+    (s) (parameter projection, docs/deviations.md; False = Eq. 11 unbounded). kv_max
+    defaults to 2 ms: -kv ẋ is a position offset proportional to the velocity, which
+    over-corrects once kv approaches the time constant of the finger's position loop.
+    """
+
+    Md: tuple = (200.0, 200.0, 200.0)
+    Bd: tuple = (3000.0, 3000.0, 3000.0)
+    Kd: tuple = (100.0, 100.0, 100.0)
+    alpha1: float = 0.1
+    beta1: float = 0.1
+    lambda1: float = 0.1
+    sigma1: float = 0.09
+    sigma2: float = 0.001
+    sigma3: float = 0.09
+    omega_p: float = 0.27
+    omega_v: float = 0.25
+    g0: float = 0.0
+    kp0: float = 0.0
+    kv0: float = 0.0
+    length_unit: str = 'mm'
+    force_sign: int = -1
+    discretization: str = 'zoh'
+    gate: str = 'contact'
+    contact_on: float = 0.2
+    contact_off: float = 0.1
+    rest_speed: float = 0.001
+    project: bool = True
+    kp_max: float = math.inf
+    kv_max: float = 0.002
+
+    def __post_init__(self):
+        check_impedance_fields(self)
+        check_common(self)
+        for k in ADAPTIVE_GAINS:
+            v = getattr(self, k)
+            require(math.isfinite(v) and v >= 0.0, k, 'must be finite and >= 0', v)
+        for k in ('g0', 'kp0', 'kv0'):
+            v = getattr(self, k)
+            require(math.isfinite(v), k, 'must be finite', v)
+        for k in ('kp_max', 'kv_max'):
+            v = getattr(self, k)
+            require(v > 0.0, k, 'must be > 0 (math.inf: unbounded)', v)
+
+
+def _leak(sigma: float, dt: float):
+    """Exact ZOH coefficients (a, b) of ṡ = u - σ s over dt: s ← a s + b u."""
+    if sigma == 0.0:
+        return 1.0, dt
+    a = math.exp(-sigma * dt)
+    return a, -math.expm1(-sigma * dt) / sigma
+
+
+class AdaptiveLaw:
+    """Eq. 11 on three axes: Δx (3,) u from e (3,) N and ẋ (3,) u/s, states g, kp, kv (3,)."""
+
+    def __init__(self, p: AdaptiveParams):
+        self.p = p
+        self._dt = None
+        self.reset()
+
+    def reset(self) -> None:
+        p = self.p
+        self.g = np.full(3, p.g0)
+        self.kp = np.full(3, p.kp0)
+        self.kv = np.full(3, p.kv0)
+        self.q = np.zeros(3)
+        self.dx = np.zeros(3)
+
+    def _coeffs(self, dt: float):
+        if dt != self._dt:
+            p = self.p
+            self._c = (_leak(p.sigma1, dt), _leak(p.sigma2, dt), _leak(p.sigma3, dt))
+            self._dt = dt
+        return self._c
+
+    def step(self, e: np.ndarray, xdot: np.ndarray, dt: float, adapt: bool = True) -> np.ndarray:
+        """Eq. 11: one period. ``e`` (3,) N, ``xdot`` (3,) u/s, ``dt`` s -> Δx (3,) u.
+
+        With ``adapt=False`` (gate closed) g, kp, kv are frozen; Δx uses the frozen values.
+        """
+        p = self.p
+        q = p.omega_p * e - p.omega_v * xdot
+        if adapt:
+            (a1, b1), (a2, b2), (a3, b3) = self._coeffs(dt)
+            self.g = a1 * self.g + b1 * (p.alpha1 * q)
+            self.kp = a2 * self.kp + b2 * (p.beta1 * q * e)
+            self.kv = a3 * self.kv + b3 * (-p.lambda1 * q * xdot)
+            if p.project:
+                np.clip(self.kp, 0.0, p.kp_max, out=self.kp)
+                np.clip(self.kv, 0.0, p.kv_max, out=self.kv)
+        self.q = q
+        self.dx = self.g + self.kp * e - self.kv * xdot
+        return self.dx
+
+    def steady_state(self, e: np.ndarray) -> dict:
+        """Equilibrium of Eq. 11 for a constant error ``e`` (3,) N and ẋ = 0 (needs σ > 0).
+
+        g = α1 ωp e / σ1, kp = β1 ωp e² / σ2, kv = 0, Δx = g + kp e (u). Inverting
+        Δx(e) = (α1 ωp/σ1) e + (β1 ωp/σ2) e³ gives the σ-modification's steady force error
+        for a required offset Δx (``steady_error``).
+        """
+        p = self.p
+        e = np.asarray(e, dtype=float)
+        g = p.alpha1 * p.omega_p * e / p.sigma1
+        kp = p.beta1 * p.omega_p * e * e / p.sigma2
+        return {'g': g, 'kp': kp, 'kv': np.zeros_like(e), 'dx': g + kp * e}
+
+    def steady_error(self, dx: float) -> float:
+        """Force error e (N) at which the σ-modified law holds a constant offset ``dx`` (u)."""
+        p = self.p
+        c1 = p.alpha1 * p.omega_p / p.sigma1
+        c3 = p.beta1 * p.omega_p / p.sigma2
+        roots = np.roots([c3, 0.0, c1, -float(dx)])
+        real = roots[np.abs(roots.imag) < 1e-9].real
+        return float(real[np.argmin(np.abs(real))])
+
+
+class AdaptiveImpedanceController(ForceController):
+    """The paper's adaptive impedance controller: Xr = Xd + Xf (Eq. 8) + ΔX (Eq. 11).
+
+    State (SI): ``xf`` (3,) m, ``dx`` (3,) m, ``g`` (3,) m, ``kp`` (3,) m/N, ``kv`` (3,) s,
+    ``q`` (3,) N.
+    """
+
+    name = 'adaptive'
+
+    def __init__(self, params: AdaptiveParams = AdaptiveParams()):
+        self.filter = ImpedanceFilter(params.Md, params.Bd, params.Kd, params.discretization)
+        self.law = AdaptiveLaw(params)
+        super().__init__(params)
+
+    def _reset(self):
+        self.filter.reset()
+        self.law.reset()
+
+    def _step(self, e, x, xdot, dt, active):
+        xf = self.filter.step(e, dt)
+        dx = self.law.step(e, xdot, dt, adapt=active)
+        return xf + dx
+
+    def _state(self):
+        u, law = self._u, self.law
+        return {'xf': self.filter.y * u, 'dx': law.dx * u, 'g': law.g * u, 'kp': law.kp * u,
+                'kv': law.kv.copy(), 'q': law.q.copy()}
