@@ -1,0 +1,196 @@
+"""Published force-tracking laws on the same interface as the paper's, for comparison.
+
+* ``classical``: impedance control with ΔX = 0 (the paper's Eq. 8 alone), see impedance.py.
+* ``jung``: S. Jung, T. C. Hsia, R. G. Bonitz, "Force tracking impedance control of robot
+  manipulators under unknown environment", IEEE Trans. Control Systems Technology 12(3),
+  474-483, 2004: target stiffness k = 0 in the force-tracked directions and an adaptive
+  term Φ in the damping channel, updated from the previous sample's force error,
+      f_d - f_e = m ë + b (ė + Φ(t)),   Φ(t) = Φ(t - λ) + η (f_d(t - λ) - f_e(t - λ)) / b
+  (λ the sampling period, η the update rate; Sec. IV "adaptive impedance").
+* ``seraji``: H. Seraji, "Adaptive admittance control: an approach to explicit force control
+  in compliant motion", Proc. IEEE ICRA 1994, 2705-2712: the reference-position perturbation
+  is an adaptive PID expression of the force error,
+      Δx = d + kp e + kd ė,   q = wp e + wd ė,
+      d  = d0  + δ1 ∫ q dt    + δ2 q
+      kp = kp0 + α1 ∫ q e dt  + α2 q e
+      kd = kd0 + γ1 ∫ q ė dt  + γ2 q ė
+  (the form the paper restates as its Eqs. 9-10 and cites as [7]), with the measured ė, no
+  σ-modification and no impedance filter: Xr = Xd + Δx.
+
+The equations are quoted in the form of the paper and of our notes; the original papers'
+equation numbers were not available to check here, and the signs are written for the
+applied-force error e = force_sign·(Fd - Fe) of ``common.ForceController`` so that each
+law is stable on a spring (its published sign convention for f_e may differ).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .common import ForceController, check_common, require
+from .impedance import (ClassicalImpedanceController, ImpedanceFilter, ImpedanceParams,
+                        check_impedance_fields)
+
+__all__ = ['ClassicalImpedanceController', 'ImpedanceParams', 'JungParams',
+           'JungAdaptiveImpedanceController', 'SerajiParams', 'SerajiAdaptiveAdmittanceController']
+
+
+@dataclass(frozen=True)
+class JungParams:
+    """Jung, Hsia & Bonitz (2004) adaptive impedance, in controller units u (default mm).
+
+    ``Md`` (N·s²/u) > 0, ``Bd`` (N·s/u) > 0, ``Kd`` (N/u) >= 0 per axis (Jung: k = 0 along
+    force-tracked directions; the default tracks force on all three axes). ``eta``: update
+    rate η per sample (dimensionless, >= 0). Defaults tuned for the finger on 10k-80k N/m
+    (quasi-static loop ṗ = e/b + Φ: crossover k_env/b ≈ 10-80 rad/s, ζ >= 1 at 10k N/m).
+    Gate (as the adaptive law): with k = 0 the filter would integrate -Fd during the free
+    approach, so the filter and Φ run only in contact or once the desired motion is at rest
+    (then e = -Fd drives the finger towards the surface at ≈ |Fd|/b); otherwise they are
+    frozen and the offset held.
+    """
+
+    Md: tuple = (0.002, 0.002, 0.002)
+    Bd: tuple = (1.0, 1.0, 1.0)
+    Kd: tuple = (0.0, 0.0, 0.0)
+    eta: float = 0.0025
+    length_unit: str = 'mm'
+    force_sign: int = -1
+    discretization: str = 'zoh'
+    gate: str = 'contact'
+    contact_on: float = 0.2
+    contact_off: float = 0.1
+    rest_speed: float = 0.001
+
+    def __post_init__(self):
+        check_impedance_fields(self, allow_zero_stiffness=True)
+        check_common(self)
+        require(math.isfinite(self.eta) and self.eta >= 0.0, 'eta', 'must be finite and >= 0',
+                self.eta)
+
+
+class JungAdaptiveImpedanceController(ForceController):
+    """Jung et al. 2004 adaptive impedance: Md ẍf + Bd (ẋf - Φ) + Kd xf = e, Xr = Xd + xf.
+
+    Per sample (Jung's update, λ = one control period):
+        Φ_k = Φ_{k-1} + η e_{k-1} / Bd                (u/s)
+    and xf is Eq. 8's filter driven by e + Bd Φ (zero-order hold, exact). In steady state
+    ẋf = 0 needs e = Bd Φ - Kd xf, and Φ stops changing only when e = 0: zero force error for
+    any environment stiffness and location (with Kd = 0). State (SI): ``xf`` (3,) m,
+    ``phi`` (3,) m/s.
+    """
+
+    name = 'jung'
+
+    def __init__(self, params: JungParams = JungParams()):
+        self.filter = ImpedanceFilter(params.Md, params.Bd, params.Kd, params.discretization)
+        self._b = np.asarray(params.Bd, dtype=float)
+        super().__init__(params)
+
+    def _reset(self):
+        self.filter.reset()
+        self.phi = np.zeros(3)
+        self._e_prev = np.zeros(3)
+        self._out = np.zeros(3)
+
+    def _step(self, e, x, xdot, dt, active):
+        if not active:
+            self._e_prev = np.zeros(3)
+            return self._out
+        self.phi = self.phi + self.params.eta * self._e_prev / self._b
+        self._e_prev = e
+        self._out = self.filter.step(e + self._b * self.phi, dt)
+        return self._out
+
+    def _state(self):
+        return {'xf': self._out * self._u, 'phi': self.phi * self._u}
+
+
+@dataclass(frozen=True)
+class SerajiParams:
+    """Seraji (1994) adaptive admittance (adaptive PID force compensator), units u (mm).
+
+    Integral adaptation gains ``delta1`` (u/(N·s)), ``alpha1`` (u/(N²·s)), ``gamma1``
+    (u·s/N² per s) >= 0 and proportional ones ``delta2``, ``alpha2``, ``gamma2`` >= 0 (Seraji:
+    "positive or zero"); weights ``w_p`` (1) and ``w_d`` (s) >= 0 of q = wp e + wd ė;
+    initial values ``d0`` (u), ``kp0`` (u/N), ``kd0`` (u·s/N). ė is the derivative of e
+    through a first-order filter of time constant ``tau_d`` (s, > 0). The defaults reuse the
+    paper's numbers (α1 = β1 = 0.1, ωp = 0.27, wd = ωv/ke with ke = 10 N/mm) without σ.
+    """
+
+    delta1: float = 0.1
+    alpha1: float = 0.1
+    gamma1: float = 0.1
+    delta2: float = 0.0
+    alpha2: float = 0.0
+    gamma2: float = 0.0
+    w_p: float = 0.27
+    w_d: float = 0.025
+    d0: float = 0.0
+    kp0: float = 0.0
+    kd0: float = 0.0
+    tau_d: float = 0.005
+    length_unit: str = 'mm'
+    force_sign: int = -1
+    gate: str = 'contact'
+    contact_on: float = 0.2
+    contact_off: float = 0.1
+    rest_speed: float = 0.001
+
+    def __post_init__(self):
+        check_common(self)
+        for k in ('delta1', 'alpha1', 'gamma1', 'delta2', 'alpha2', 'gamma2', 'w_p', 'w_d'):
+            v = getattr(self, k)
+            require(math.isfinite(v) and v >= 0.0, k, 'must be finite and >= 0', v)
+        for k in ('d0', 'kp0', 'kd0'):
+            require(math.isfinite(getattr(self, k)), k, 'must be finite', getattr(self, k))
+        require(math.isfinite(self.tau_d) and self.tau_d > 0.0, 'tau_d', 'must be > 0 s',
+                self.tau_d)
+
+
+class SerajiAdaptiveAdmittanceController(ForceController):
+    """Seraji 1994 adaptive admittance: Xr = Xd + d + kp e + kd ė (adaptive PID on e).
+
+    Integrals are rectangle sums over the period (input at the current sample); ė is
+    (e_k - e_{k-1})/dt low-passed exactly (ZOH) with time constant tau_d. Gated like the
+    adaptive law: with the gate closed the integrals freeze, the output uses the frozen gains. State (SI):
+    ``d`` (3,) m, ``kp`` (3,) m/N, ``kd`` (3,) m·s/N, ``e_dot`` (3,) N/s, ``q`` (3,) N.
+    """
+
+    name = 'seraji'
+
+    def _reset(self):
+        p = self.params
+        self.d_int = np.full(3, p.d0)      # d0 + δ1 ∫ q
+        self.kp_int = np.full(3, p.kp0)    # kp0 + α1 ∫ q e
+        self.kd_int = np.full(3, p.kd0)    # kd0 + γ1 ∫ q ė
+        self.d, self.kp, self.kd = self.d_int.copy(), self.kp_int.copy(), self.kd_int.copy()
+        self.e_dot = np.zeros(3)
+        self.q = np.zeros(3)
+        self._e_prev = None
+        self._out = np.zeros(3)
+
+    def _step(self, e, x, xdot, dt, active):
+        p = self.params
+        if self._e_prev is not None:
+            a = math.exp(-dt / p.tau_d)
+            self.e_dot = a * self.e_dot + (1.0 - a) * (e - self._e_prev) / dt
+        self._e_prev = e
+        ed = self.e_dot
+        q = p.w_p * e + p.w_d * ed
+        if active:
+            self.d_int = self.d_int + dt * p.delta1 * q
+            self.kp_int = self.kp_int + dt * p.alpha1 * q * e
+            self.kd_int = self.kd_int + dt * p.gamma1 * q * ed
+        self.d = self.d_int + p.delta2 * q
+        self.kp = self.kp_int + p.alpha2 * q * e
+        self.kd = self.kd_int + p.gamma2 * q * ed
+        self.q = q
+        self._out = self.d + self.kp * e + self.kd * ed
+        return self._out
+
+    def _state(self):
+        u = self._u
+        return {'d': self.d * u, 'kp': self.kp * u, 'kd': self.kd * u, 'e_dot': self.e_dot.copy(),
+                'q': self.q.copy()}
