@@ -1,0 +1,110 @@
+"""Desired joint trajectory θd(t) of Section 4.2 and its Cartesian image Xd = FK(θd).
+
+A minimum-jerk (quintic) point-to-point motion of the three actuated joints from ``theta0``
+to ``theta_final`` (the paper's [0, -0.17, -1.25] rad) in ``duration`` (0.5 s), zero
+velocity and acceleration at both ends, held after; θ4 follows θ3 through the coupling
+(Eq. 17): θ4 = f(θ3), θ̇4 = f'(θ3) θ̇3. Time is simulation time (s), never the wall clock.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from finger_core.coupling import dtheta4_dtheta3, theta4_from_theta3
+from finger_core.errors import ConfigError, InputError
+from finger_core.geometry import CouplingParams, FingerGeometry
+from finger_core.kinematics import forward_kinematics, jacobian
+
+from .common import require
+
+
+def min_jerk(tau: float):
+    """Normalized quintic s(τ) = 10τ³ - 15τ⁴ + 6τ⁵ on τ ∈ [0, 1] (clamped): (s, ds/dτ, d²s/dτ²)."""
+    if tau <= 0.0:
+        return 0.0, 0.0, 0.0
+    if tau >= 1.0:
+        return 1.0, 0.0, 0.0
+    t2 = tau * tau
+    s = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2)
+    ds = 30.0 * t2 * (1.0 - tau) ** 2
+    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
+    return s, ds, dds
+
+
+@dataclass(frozen=True)
+class TrajectoryParams:
+    """Minimum-jerk joint trajectory (Section 4.2).
+
+    ``theta0``, ``theta_final``: actuated joints (θ1, θ2, θ3) rad, θ3 <= 0 (the flexion
+    branch of Eq. 17; θ4 is coupled, never given). ``duration`` s > 0; ``t_start`` s >= 0
+    (the motion starts then; θd = theta0 before).
+    """
+
+    theta0: tuple = (0.0, 0.0, 0.0)
+    theta_final: tuple = (0.0, -0.17, -1.25)
+    duration: float = 0.5
+    t_start: float = 0.0
+
+    def __post_init__(self):
+        for key in ('theta0', 'theta_final'):
+            v = getattr(self, key)
+            try:
+                t = tuple(float(a) for a in v)
+            except (TypeError, ValueError):
+                raise ConfigError(key, f'must be 3 joint angles (θ1, θ2, θ3) rad, got {v!r}') from None
+            require(len(t) == 3, key, 'must be 3 joint angles (θ1, θ2, θ3) rad; θ4 is coupled '
+                    'by Eq. 17', v)
+            require(all(math.isfinite(a) for a in t), key, 'must be finite', v)
+            require(t[2] <= 0.0, key, 'θ3 must be <= 0 rad (flexion branch of Eq. 17)', v)
+            try:
+                theta4_from_theta3(t[2])
+            except ValueError as exc:
+                raise ConfigError(key, str(exc)) from None
+            object.__setattr__(self, key, t)
+        require(math.isfinite(self.duration) and self.duration > 0.0, 'duration',
+                'must be finite and > 0 s', self.duration)
+        require(math.isfinite(self.t_start) and self.t_start >= 0.0, 't_start',
+                'must be finite and >= 0 s', self.t_start)
+
+
+class MinJerkTrajectory:
+    """θd(t), θ̇d(t) (4,) and Xd(t) = FK(θd) (Eq. 12), Ẋd = J(θd) θ̇d, for ``TrajectoryParams``."""
+
+    def __init__(self, params: TrajectoryParams = TrajectoryParams(),
+                 geometry: FingerGeometry = FingerGeometry(),
+                 coupling: CouplingParams = CouplingParams()):
+        self.params = params
+        self.geometry = geometry
+        self.coupling = coupling
+        self._q0 = np.array(params.theta0)
+        self._dq = np.array(params.theta_final) - self._q0
+
+    def joints(self, t: float):
+        """θd (4,) rad and θ̇d (4,) rad/s at simulation time ``t`` (s); θ4 by Eq. 17."""
+        t = float(t)
+        if not math.isfinite(t):
+            raise InputError(f't: non-finite time {t!r}')
+        p = self.params
+        s, ds, _ = min_jerk((t - p.t_start) / p.duration)
+        q3 = self._q0 + s * self._dq
+        qd3 = (ds / p.duration) * self._dq
+        c = self.coupling
+        theta = np.array([q3[0], q3[1], q3[2], theta4_from_theta3(q3[2], c)])
+        theta_dot = np.array([qd3[0], qd3[1], qd3[2], dtheta4_dtheta3(q3[2], c) * qd3[2]])
+        return theta, theta_dot
+
+    __call__ = joints
+
+    def cartesian(self, t: float):
+        """Xd (3,) m = FK(θd) (Eq. 12) and Ẋd (3,) m/s = J(θd) θ̇d at time ``t`` (s)."""
+        theta, theta_dot = self.joints(t)
+        return (forward_kinematics(theta, self.geometry),
+                jacobian(theta, self.geometry) @ theta_dot)
+
+    def sample(self, t: float) -> dict:
+        """Everything at time ``t``: ``theta``, ``theta_dot`` (4,), ``x``, ``x_dot`` (3,)."""
+        theta, theta_dot = self.joints(t)
+        return {'theta': theta, 'theta_dot': theta_dot,
+                'x': forward_kinematics(theta, self.geometry),
+                'x_dot': jacobian(theta, self.geometry) @ theta_dot}
