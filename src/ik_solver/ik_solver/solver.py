@@ -1,0 +1,358 @@
+"""Inverse kinematics of the coupled three-DOF finger (Eqs. 13-17).
+
+θ1 in closed form from Eq. 13; then (θ2, θ3), θ4 = f(θ3) by the coupling of Eq. 17, from
+the planar equations. Two interchangeable paths (``IKParams.method``):
+
+* ``'scipy'`` (the paper's approach): Eqs. 14-16 with θ4 = f(θ3) substituted, solved for
+  (θ2, θ3) by ``scipy.optimize.least_squares`` (trust-region reflective, joint limits as
+  bounds), warm-started from the previous solution as the paper does with fsolve.
+* ``'newton'`` (default, fast): damped Newton (Levenberg-Marquardt) on the planar forward
+  kinematics with finger_core's analytic coupled Jacobian, in plain floats, warm-started.
+
+Both converge to |FK(θ) - x| ~ 1e-13 m and agree to < 1e-6 rad (test_solver.py). A target
+outside the joint-limited workspace never raises and never yields NaN: the solver returns
+the nearest reachable point it finds (bounded Gauss-Newton on |FK(θ) - x|², a local
+minimum from the warm start) with ``status = IKStatus.CLAMPED``.
+
+Eq. 14's auxiliary q2 is printed as y cos θ1 + z sin θ1 - L1 cos θ1; Eq. 12 gives
+q2 - L1 = vy - L1 (vy the planar reach) only with L0 cos θ1, which is what is used here
+(docs/deviations.md, "Controller").
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from finger_core.coupling import dtheta4_dtheta3, theta4_from_theta3
+from finger_core.errors import ConfigError, InputError
+from finger_core.geometry import Finger
+from finger_core.kinematics import (coupled_forward_kinematics, coupled_jacobian,
+                                    forward_kinematics, jacobian)
+from scipy.optimize import least_squares
+
+METHODS = ('newton', 'scipy')
+_EXACT = 1e-13     # m: residual at which the iterations stop
+_STALL = 1e-15     # rad: a step smaller than this is no progress
+
+
+class IKStatus(str, Enum):
+    """Outcome of one IK solve."""
+
+    OK = 'ok'                        # |FK(θ) - x| <= tolerance
+    CLAMPED = 'clamped'              # unreachable within the joint limits: nearest point returned
+    NOT_CONVERGED = 'not_converged'  # iteration limit hit; best iterate returned (finite)
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """``theta`` (4,) rad (θ4 coupled), ``status``, ``residual`` |FK(θ) - x| m, ``iterations``."""
+
+    theta: np.ndarray
+    status: IKStatus
+    residual: float
+    iterations: int
+
+    @property
+    def ok(self) -> bool:
+        return self.status is IKStatus.OK
+
+
+@dataclass(frozen=True)
+class IKParams:
+    """IK configuration. Limits (lo, hi) rad per actuated joint; ``tolerance`` m for OK;
+    ``max_iterations`` per solve (each path); ``max_step`` rad per Newton step;
+    ``initial_seed`` (θ1, θ2, θ3) rad for the first solve after ``reset()``."""
+
+    method: str = 'newton'
+    theta1_limits: tuple = (-0.35, 0.35)
+    theta2_limits: tuple = (-1.6, 0.3)
+    theta3_limits: tuple = (-1.6, 0.0)
+    tolerance: float = 1e-9
+    max_iterations: int = 50
+    max_step: float = 0.5
+    initial_seed: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ConfigError('method', f'must be one of {list(METHODS)}, got {self.method!r}')
+        for k in ('theta1_limits', 'theta2_limits', 'theta3_limits'):
+            v = tuple(float(a) for a in getattr(self, k))
+            if len(v) != 2 or not all(math.isfinite(a) for a in v) or not v[0] < v[1]:
+                raise ConfigError(k, f'must be [lo, hi] rad with lo < hi, got {v!r}')
+            object.__setattr__(self, k, v)
+        if self.theta3_limits[1] > 0.0:
+            raise ConfigError('theta3_limits', 'upper limit must be <= 0 rad: Eq. 17 is even in '
+                              f'θ3 and only its flexion branch is modelled, got {self.theta3_limits!r}')
+        for k in ('tolerance', 'max_step'):
+            v = getattr(self, k)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ConfigError(k, f'must be finite and > 0, got {v!r}')
+        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
+            raise ConfigError('max_iterations', f'must be an integer >= 1, got {self.max_iterations!r}')
+        seed = tuple(float(a) for a in self.initial_seed)
+        if len(seed) != 3 or not all(math.isfinite(a) for a in seed):
+            raise ConfigError('initial_seed', f'must be 3 finite angles rad, got {seed!r}')
+        object.__setattr__(self, 'initial_seed', seed)
+
+    @property
+    def lower(self) -> tuple:
+        return (self.theta1_limits[0], self.theta2_limits[0], self.theta3_limits[0])
+
+    @property
+    def upper(self) -> tuple:
+        return (self.theta1_limits[1], self.theta2_limits[1], self.theta3_limits[1])
+
+
+def _clip(v: float, lo: float, hi: float) -> float:
+    return lo if v < lo else hi if v > hi else v
+
+
+class IKSolver:
+    """Stateful IK (Eqs. 13-17): ``solve(x, seed=None)`` warm-starts from the last solution."""
+
+    def __init__(self, params: IKParams = IKParams(), finger: Finger = Finger()):
+        self.params = params
+        self.finger = finger
+        self._g, self._c = finger.geometry, finger.coupling
+        self.reset()
+
+    def reset(self, seed=None) -> None:
+        """Forget the warm start; the next solve starts from ``seed`` (3 or 4 angles) or
+        ``params.initial_seed``."""
+        self._prev = self._seed(seed) if seed is not None else list(self.params.initial_seed)
+
+    # -- public -------------------------------------------------------------------------
+    def solve(self, x, seed=None) -> IKResult:
+        """θ (4,) rad with FK(θ) = ``x`` (3,) m in finger_base, within the joint limits.
+
+        ``seed`` (3,) or (4,) rad overrides the warm start. Non-finite or wrong-shape ``x``
+        or ``seed`` raise InputError; an unreachable ``x`` gives status CLAMPED.
+        """
+        try:
+            xa = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f'x: not a numeric array: {x!r}') from None
+        if xa.shape != (3,) or not np.all(np.isfinite(xa)):
+            raise InputError(f'x: expected a finite (3,) position in m, got {xa!r}')
+        start = self._seed(seed) if seed is not None else list(self._prev)
+        tx, ty, tz = float(xa[0]), float(xa[1]), float(xa[2])
+        th1 = self._theta1(ty, tz, start[0])
+        if self.params.method == 'newton':
+            th, it, res = self._planar_newton(tx, ty, tz, th1, start[1], start[2])
+        else:
+            th, it = self._planar_scipy(tx, ty, tz, th1, start[1], start[2])
+            res = self._residual(th, tx, ty, tz)
+        status = IKStatus.OK
+        if res > self.params.tolerance:
+            th, it2, status = self._nearest(th, start, xa)
+            it += it2
+            res = self._residual(th, tx, ty, tz)
+            if res <= self.params.tolerance:
+                status = IKStatus.OK
+        self._prev = list(th)
+        theta = np.array([th[0], th[1], th[2], theta4_from_theta3(th[2], self._c)])
+        return IKResult(theta, status, res, it)
+
+    # -- pieces -------------------------------------------------------------------------
+    def _seed(self, seed) -> list:
+        try:
+            s = np.asarray(seed, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f'seed: not a numeric array: {seed!r}') from None
+        if s.shape not in ((3,), (4,)) or not np.all(np.isfinite(s)):
+            raise InputError(f'seed: expected finite (3,) or (4,) angles in rad, got {s!r}')
+        p = self.params
+        return [_clip(float(s[i]), p.lower[i], p.upper[i]) for i in range(3)]
+
+    def _theta1(self, y: float, z: float, seed1: float):
+        """Eq. 13: -y sin θ1 + z cos θ1 + L0 sin θ1 = 0 ⇒ tan θ1 = z / (y - L0).
+
+        Two roots π apart (planar reach vy = ±hypot(y - L0, z)); the one inside the limits
+        (or nearest to the seed) is taken, clipped to the limits (then the target is out of
+        reach and the nearest-point search takes over)."""
+        lo, hi = self.params.theta1_limits
+        dy = y - self._g.L0
+        if math.hypot(dy, z) < 1e-12:
+            return _clip(seed1, lo, hi)
+        cands = (math.atan2(z, dy), math.atan2(-z, -dy))
+        best, best_cost = seed1, math.inf
+        for c in cands:
+            cc = _clip(c, lo, hi)
+            cost = abs(cc - c) * 1e3 + abs(cc - seed1)
+            if cost < best_cost:
+                best, best_cost = cc, cost
+        return best
+
+    def _planar_fk(self, th2: float, th3: float):
+        """Planar reach (vx, vy) m of Eq. 12 at θ1 = 0, θ4 = f(θ3) (Eq. 17)."""
+        p = forward_kinematics((0.0, th2, th3, theta4_from_theta3(th3, self._c)), self._g)
+        return float(p[0]), float(p[1]) - self._g.L0
+
+    def _planar_jac(self, th2: float, th3: float):
+        """2x2 Jacobian of the planar reach w.r.t. (θ2, θ3) with θ4 = f(θ3): the chain rule
+        on finger_core's ∂X/∂θ (Eq. 12) and dθ4/dθ3 (Eq. 17), i.e. its coupled Jacobian."""
+        j = jacobian((0.0, th2, th3, theta4_from_theta3(th3, self._c)), self._g)
+        k = dtheta4_dtheta3(th3, self._c)
+        return (float(j[0, 1]), float(j[0, 2] + j[0, 3] * k),
+                float(j[1, 1]), float(j[1, 2] + j[1, 3] * k))
+
+    def _planar_newton(self, tx, ty, tz, th1, th2, th3):
+        """Damped Newton on (θ2, θ3): vx = x, vy = (y - L0) cos θ1 + z sin θ1 (Eq. 12).
+
+        Chord iterations: the Jacobian is kept while the residual contracts by 4x per step
+        and refreshed otherwise; a rejected step raises the Levenberg-Marquardt damping μ.
+        Returns ([θ1, θ2, θ3], iterations, |FK - x| m).
+        """
+        p = self.params
+        (lo2, lo3), (hi2, hi3) = p.lower[1:], p.upper[1:]
+        c1, s1 = math.cos(th1), math.sin(th1)
+        a0, b0 = ty - self._g.L0, tz
+        px, py = tx, a0 * c1 + b0 * s1
+        perp2 = (-a0 * s1 + b0 * c1) ** 2    # out-of-plane part of |FK - x|² (0 unless clamped)
+        vx, vy = self._planar_fk(th2, th3)
+        rx, ry = vx - px, vy - py
+        r2 = rx * rx + ry * ry
+        a, b, c, d = self._planar_jac(th2, th3)
+        fresh = True
+        mu = 0.0
+        it = 0
+        while it < p.max_iterations and r2 > _EXACT * _EXACT:
+            it += 1
+            g1, g2 = -(a * rx + c * ry), -(b * rx + d * ry)     # -Jᵀ r
+            h11, h12, h22 = a * a + c * c, a * b + c * d, b * b + d * d
+            m11, m22 = h11 + mu, h22 + mu
+            det = m11 * m22 - h12 * h12
+            if not (det > 1e-12 * (h11 + h22) ** 2):
+                mu = max(mu * 10.0, 1e-9 * (h11 + h22))
+                continue
+            d2 = (m22 * g1 - h12 * g2) / det
+            d3 = (m11 * g2 - h12 * g1) / det
+            n = math.hypot(d2, d3)
+            if n > p.max_step:
+                d2, d3 = d2 * p.max_step / n, d3 * p.max_step / n
+            n2, n3 = _clip(th2 + d2, lo2, hi2), _clip(th3 + d3, lo3, hi3)
+            if abs(n2 - th2) + abs(n3 - th3) < _STALL:
+                break
+            nvx, nvy = self._planar_fk(n2, n3)
+            nrx, nry = nvx - px, nvy - py
+            nr2 = nrx * nrx + nry * nry
+            if nr2 < r2:
+                good = nr2 < 0.0625 * r2
+                th2, th3, rx, ry, r2 = n2, n3, nrx, nry, nr2
+                if good:
+                    mu *= 0.1
+                    fresh = False
+                    continue
+            elif fresh:
+                mu = max(mu * 10.0, 1e-9 * (h11 + h22))
+                if mu > 1e6 * (h11 + h22):
+                    break
+                continue
+            a, b, c, d = self._planar_jac(th2, th3)
+            fresh = True
+        return [th1, th2, th3], it, math.sqrt(r2 + perp2)
+
+    def _eqs_14_16(self, v, q1: float, q2: float):
+        """Residuals of Eqs. 14, 15, 16 (each scaled to a length, m) at (θ2, θ3), θ4 = f(θ3)."""
+        g = self._g
+        th2, th3 = float(v[0]), float(v[1])
+        th4 = theta4_from_theta3(th3, self._c)
+        s2, c2, s3, c3, s4, c4 = (math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3),
+                                  math.sin(th4), math.cos(th4))
+        Q2 = q2 - g.L1
+        w1 = q1 * c2 + q2 * s2 - g.L1 * s2
+        w2 = -q1 * s2 + q2 * c2 - g.L1 * c2
+        e14 = (w1 * w1 + (w2 - g.L2) ** 2 - 2.0 * g.L3 * (-w1 * s3 + (w2 - g.L2) * c3)
+               + g.L3 ** 2 - g.L4 ** 2)
+        rhs15 = g.L4 ** 2 + g.L3 ** 2 + 2.0 * g.L4 * g.L3 * c4
+        e15 = Q2 * Q2 + q1 * q1 - 2.0 * (Q2 * c2 - q1 * s2) * g.L2 + g.L2 ** 2 - rhs15
+        m1 = w1 * c3 + w2 * s3 - g.L2 * s3
+        m2 = -w1 * s3 + w2 * c3 - g.L2 * c3
+        e16 = m1 * c4 + m2 * s4 - g.L3 * s4
+        return np.array([e14 / (2.0 * g.L4), e15 / (2.0 * math.sqrt(rhs15)), e16])
+
+    def _planar_scipy(self, tx, ty, tz, th1, th2, th3):
+        """Eqs. 14-16 (θ4 = f(θ3), Eq. 17) for (θ2, θ3) by scipy least_squares, warm-started."""
+        p = self.params
+        q1 = tx
+        q2 = ty * math.cos(th1) + tz * math.sin(th1) - self._g.L0 * math.cos(th1)
+        lo, hi = np.array(p.lower[1:]), np.array(p.upper[1:])
+        x0 = np.clip([th2, th3], lo, hi)
+        sol = least_squares(self._eqs_14_16, x0, args=(q1, q2), bounds=(lo, hi), method='trf',
+                            xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=20 * p.max_iterations)
+        return [th1, float(sol.x[0]), float(sol.x[1])], int(sol.nfev)
+
+    def _residual(self, th, tx, ty, tz) -> float:
+        f = coupled_forward_kinematics(th, self._g, self._c)
+        return math.sqrt((f[0] - tx) ** 2 + (f[1] - ty) ** 2 + (f[2] - tz) ** 2)
+
+    def _nearest(self, th, start, xa):
+        """Nearest reachable point: min |FK(θ) - x|² over the joint box.
+
+        A local minimum, searched from both the planar solution ``th`` and the warm start
+        ``start`` (the planar equations say little about an unreachable target); the better
+        one is returned. Returns (θ (3,), iterations, status).
+        """
+        p = self.params
+        lo, hi = np.array(p.lower), np.array(p.upper)
+        best, total = None, 0
+        starts = [np.clip(np.array(th, dtype=float), lo, hi)]
+        s1 = np.clip(np.array(start, dtype=float), lo, hi)
+        if float(np.abs(s1 - starts[0]).max()) > 1e-9:
+            starts.append(s1)
+        for x0 in starts:
+            if p.method == 'scipy':
+                sol = least_squares(
+                    lambda v: coupled_forward_kinematics(v, self._g, self._c) - xa, x0,
+                    jac=lambda v: coupled_jacobian(v, self._g, self._c), bounds=(lo, hi),
+                    method='trf', xtol=1e-15, ftol=1e-15, gtol=1e-15,
+                    max_nfev=20 * p.max_iterations)
+                cand = ([float(v) for v in sol.x], int(sol.nfev),
+                        IKStatus.CLAMPED if sol.status > 0 else IKStatus.NOT_CONVERGED)
+            else:
+                cand = self._bounded_gauss_newton(x0, xa, lo, hi)
+            total += cand[1]
+            f = float(np.linalg.norm(coupled_forward_kinematics(cand[0], self._g, self._c) - xa))
+            if best is None or f < best[0] - 1e-12:
+                best = (f, cand)
+        th, _, status = best[1]
+        return th, total, status
+
+    def _bounded_gauss_newton(self, th, xa, lo, hi):
+        """Active-set Levenberg-Marquardt for min |FK(θ) - x|² on lo <= θ <= hi (3 joints)."""
+        p = self.params
+        g, c = self._g, self._c
+        r = coupled_forward_kinematics(th, g, c) - xa
+        f = float(r @ r)
+        mu = 1e-9
+        for it in range(1, 4 * p.max_iterations + 1):
+            j = coupled_jacobian(th, g, c)
+            grad = j.T @ r
+            free = ~(((th <= lo) & (grad > 0.0)) | ((th >= hi) & (grad < 0.0)))
+            if not free.any() or float(np.abs(grad[free]).max()) < 1e-15:
+                return list(th), it, IKStatus.CLAMPED
+            jf = j[:, free]
+            h = jf.T @ jf
+            improved = False
+            while mu < 1e12:
+                step = np.zeros(3)
+                step[free] = np.linalg.solve(h + mu * np.eye(h.shape[0]), -grad[free])
+                n = float(np.linalg.norm(step))
+                if n > p.max_step:
+                    step *= p.max_step / n
+                tn = np.clip(th + step, lo, hi)
+                if float(np.abs(tn - th).max()) < 1e-12:
+                    return list(th), it, IKStatus.CLAMPED
+                rn = coupled_forward_kinematics(tn, g, c) - xa
+                fn = float(rn @ rn)
+                if fn < f:
+                    th, r, f, mu, improved = tn, rn, fn, max(mu * 0.1, 1e-15), True
+                    break
+                mu *= 10.0
+            if not improved:
+                return list(th), it, IKStatus.CLAMPED
+            if math.sqrt(f) <= _EXACT:
+                return list(th), it, IKStatus.OK
+        return list(th), 4 * p.max_iterations, IKStatus.NOT_CONVERGED
