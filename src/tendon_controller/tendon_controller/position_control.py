@@ -1,0 +1,130 @@
+"""Tendon position controller (Eq. 18): spool commands from the reference joint angles.
+
+Eq. 18, Δl = Rᵀ Δθ with Δθ = θr - θe, is applied on top of the spool position that holds
+the measured pose at pretension (docs/architecture.md: s = Rᵀ θ[:3] holds any pose at
+pretension without load):
+
+    s = Rᵀ θe[:3] + Rᵀ (θr - θe)[:3] + Rᵀ θc = Rᵀ (θr + θc)[:3]          (4,) m
+
+so without correction (θc = 0) the command is the feed-forward Rᵀ θr, independent of the
+(noisy) measurement. The optional joint-space correction θc (3,) rad compensates tendon
+stretch: θc = kp (θr - θe) + ki ∫ (θr - θe) dt, with the integral clamped to
+±``integral_limit`` and frozen while a spool limit is active (anti-windup).
+
+Trade-off of the correction (why the default is off): the tendons' elasticity makes the
+finger compliant at the fingertip (stiffness ≈ (J (k R Rᵀ)⁻¹ Jᵀ)⁻¹, a few kN/m for the
+model's tendons, in series with the surface). An integral on θr - θe removes the static
+stretch, so the joints reach θr exactly: better free-space accuracy, but the finger then
+becomes position-stiff at low frequency, the force loop sees the bare surface stiffness
+(10-80 kN/m instead of the series value) and its gain rises accordingly, which reduces the
+robustness margin of the force loop and raises the surface-step overshoot. The force
+controller corrects the stretch anyway in contact, through Xr. So ``ki = 0`` (the paper's
+Eq. 18 alone) by default; ``ki`` ≈ 10-30 1/s removes a static stretch error in ~0.1 s.
+
+Limits (defaults): spool travel |s_i| <= ``travel_limit`` = 0.025 m (Rᵀθ spans at most
+±0.018 m over the joint limits), rate |ṡ_i| <= ``rate_limit`` = 0.1 m/s (the 0.5 s motion
+of Section 4.2 peaks at ≈ 0.03 m/s). The rate limit is applied after the travel clip.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from finger_core.errors import ConfigError, InputError
+from finger_core.geometry import TendonRadii
+from finger_core.tendons import tendon_displacement, tendon_matrix
+
+
+@dataclass(frozen=True)
+class TendonControllerParams:
+    """Spool limits (m, m/s) and the optional joint-space stretch correction (see module)."""
+
+    travel_limit: float = 0.025
+    rate_limit: float = 0.1
+    kp: float = 0.0
+    ki: float = 0.0
+    integral_limit: float = 0.2
+    radii: TendonRadii = field(default_factory=TendonRadii)
+
+    def __post_init__(self):
+        for k in ('travel_limit', 'rate_limit', 'integral_limit'):
+            v = getattr(self, k)
+            if not (isinstance(v, (int, float)) and v > 0.0 and not math.isnan(v)):
+                raise ConfigError(k, f'must be > 0, got {v!r}')
+        for k in ('kp', 'ki'):
+            v = getattr(self, k)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
+                raise ConfigError(k, f'must be finite and >= 0, got {v!r}')
+
+
+def _joints(v, name: str) -> np.ndarray:
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f'{name}: not a numeric array: {v!r}') from None
+    if a.shape != (4,):
+        raise InputError(f'{name}: expected shape (4,) rad, got {a.shape}')
+    if not np.all(np.isfinite(a)):
+        raise InputError(f'{name}: non-finite value in {a.tolist()}')
+    return a
+
+
+class TendonPositionController:
+    """Eq. 18 with spool travel/rate limits and an optional stretch correction.
+
+    ``reset(theta_e)`` initializes the previous command to Rᵀ θe[:3] (bumpless start) and
+    clears the integral; ``step(theta_r, theta_e, dt) -> s`` (4,) m. The first ``step``
+    without ``reset`` resets on its ``theta_e``.
+    """
+
+    def __init__(self, params: TendonControllerParams = TendonControllerParams()):
+        self.params = params
+        self.R = tendon_matrix(params.radii)
+        self._s = None
+        self._int = np.zeros(3)
+        self._sat = np.zeros(4, dtype=bool)
+
+    def reset(self, theta_e) -> None:
+        th = _joints(theta_e, 'theta_e')
+        self._s = tendon_displacement(self.R, th)
+        self._s = np.clip(self._s, -self.params.travel_limit, self.params.travel_limit)
+        self._int = np.zeros(3)
+        self._sat = np.zeros(4, dtype=bool)
+
+    def step(self, theta_r, theta_e, dt) -> np.ndarray:
+        """Spool command s (4,) m for reference ``theta_r`` and measured ``theta_e`` (4,) rad.
+
+        Non-finite or wrong-shape input raises InputError (state unchanged); the output is
+        always finite and within the travel limit.
+        """
+        tr = _joints(theta_r, 'theta_r')
+        te = _joints(theta_e, 'theta_e')
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            raise InputError(f'dt: not a number: {dt!r}') from None
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise InputError(f'dt: must be finite and > 0 s, got {dt!r}')
+        if self._s is None:
+            self.reset(te)
+        p = self.params
+        err = (tr - te)[:3]
+        integral = self._int + dt * p.ki * err if p.ki > 0.0 else self._int
+        integral = np.clip(integral, -p.integral_limit, p.integral_limit)
+        corr = p.kp * err + integral
+        s_ff = tendon_displacement(self.R, tr)                      # Rᵀ θr (Eq. 18 + hold)
+        s_cmd = s_ff + tendon_displacement(self.R, corr) if (p.kp or p.ki) else s_ff
+        s_lim = np.clip(s_cmd, -p.travel_limit, p.travel_limit)
+        dmax = p.rate_limit * dt
+        s_out = np.clip(s_lim, self._s - dmax, self._s + dmax)
+        self._sat = s_out != s_cmd
+        if not self._sat.any():
+            self._int = integral                                    # anti-windup: freeze if limited
+        self._s = s_out
+        return s_out.copy()
+
+    def state(self) -> dict:
+        """``s`` (4,) m last command, ``theta_i`` (3,) rad integral, ``saturated`` (4,) 0/1."""
+        s = np.zeros(4) if self._s is None else self._s.copy()
+        return {'s': s, 'theta_i': self._int.copy(), 'saturated': self._sat.astype(float)}
