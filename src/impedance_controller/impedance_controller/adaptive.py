@@ -201,6 +201,11 @@ class AdaptiveImpedanceController(ForceController):
         dx = self.law.step(e, xdot, dt, adapt=active)
         return xf + dx
 
+    def _set_params(self, p):
+        self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)
+        self.law.p = p
+        self.law._dt = None
+
     def _state(self):
         u, law = self._u, self.law
         return {'xf': self.filter.y * u, 'dx': law.dx * u, 'g': law.g * u, 'kp': law.kp * u,

@@ -106,6 +106,10 @@ class JungAdaptiveImpedanceController(ForceController):
     def _state(self):
         return {'xf': self._out * self._u, 'phi': self.phi * self._u}
 
+    def _set_params(self, p):
+        self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)
+        self._b = np.asarray(p.Bd, dtype=float)
+
 
 @dataclass(frozen=True)
 class SerajiParams:
@@ -189,6 +193,9 @@ class SerajiAdaptiveAdmittanceController(ForceController):
         self.q = q
         self._out = self.d + self.kp * e + self.kd * ed
         return self._out
+
+    def _set_params(self, p):
+        pass                      # gains are read from self.params at every step
 
     def _state(self):
         u = self._u

@@ -175,6 +175,31 @@ class ForceController:
         self._last = {}
         self.reset()
 
+    def set_params(self, params) -> None:
+        """New gains while running, keeping the internal state (integrators, filter, gate).
+
+        ``params`` must be of the same params class; a change of ``length_unit`` or
+        ``force_sign`` changes the meaning of the states, so it resets them instead.
+        """
+        if type(params) is not type(self.params):
+            raise ConfigError('params', f'{self.name} needs {type(self.params).__name__}, '
+                              f'got {type(params).__name__}')
+        old = self.params
+        self.params = params
+        self._u = LENGTH_UNITS[params.length_unit]
+        self._sign = float(params.force_sign)
+        if self._gate is not None and getattr(params, 'gate', 'none') != 'none':
+            self._gate.on, self._gate.off = float(params.contact_on), float(params.contact_off)
+        else:
+            gate = getattr(params, 'gate', 'none')
+            self._gate = None if gate == 'none' else ContactGate(params.contact_on, params.contact_off)
+        self._rest = getattr(params, 'rest_speed', 0.0)
+        if (params.length_unit, params.force_sign) != (old.length_unit, old.force_sign):
+            self._set_params(params)
+            self.reset()
+        else:
+            self._set_params(params)
+
     def reset(self) -> None:
         """Back to the initial state (integrators, filters, contact gate)."""
         if self._gate is not None:
@@ -233,3 +258,7 @@ class ForceController:
 
     def _state(self) -> dict:
         return {}
+
+    def _set_params(self, params) -> None:
+        """Adopt ``params`` (already in ``self.params``) keeping the state; default: rebuild."""
+        self._reset()

@@ -61,6 +61,13 @@ class ImpedanceFilter:
         self.z = np.zeros((3, 2))   # per axis [xf, ẋf]
         self.y = np.zeros(3)
 
+    def set_gains(self, M, B, K, method: str | None = None) -> None:
+        """New M, B, K (3,) (and method), keeping the state [xf, ẋf] of every axis."""
+        self.M, self.B, self.K = (np.asarray(v, dtype=float).reshape(3) for v in (M, B, K))
+        if method is not None:
+            self.method = method
+        self._dt = None
+
     def _discretize(self, dt: float):
         if dt != self._dt:
             self._mats = [discretize_impedance(self.M[i], self.B[i], self.K[i], dt, self.method)
@@ -145,3 +152,6 @@ class ClassicalImpedanceController(ForceController):
 
     def _state(self):
         return {'xf': self.filter.y * self._u, 'xf_dot': self.filter.velocity * self._u}
+
+    def _set_params(self, p):
+        self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)

@@ -71,3 +71,34 @@ def test_yaml_style_params_are_accepted():
                                  'gate': 'none', 'length_unit': 'm', 'force_sign': 1})
     assert p.Md == (150.0,) * 3 and p.Bd == (1000.0, 2000.0, 3000.0) and p.sigma2 == 0.0005
     assert p.gate == 'none' and p.length_unit == 'm' and p.force_sign == 1
+
+
+@pytest.mark.parametrize('name', sorted(CONTROLLERS))
+def test_set_params_keeps_the_state_and_takes_the_new_gains(name):
+    extra = {} if name == 'classical' else {'gate': 'none'}
+    a = make_force_controller(name, extra)
+    for _ in range(50):
+        a.step(*ARGS)
+    before = a.state()
+    a.set_params(make_params(name, extra))            # same gains: nothing changes
+    after = a.state()
+    for k in before:
+        np.testing.assert_array_equal(before[k], after[k])
+    b = make_force_controller(name, extra)
+    for _ in range(50):
+        b.step(*ARGS)
+    np.testing.assert_array_equal(a.step(*ARGS), b.step(*ARGS))
+    gain = {'adaptive': {'beta1': 5.0}, 'classical': {'Kd': 50.0}, 'jung': {'eta': 0.01},
+            'seraji': {'alpha1': 5.0}}[name]
+    a.set_params(make_params(name, dict(extra, **gain)))
+    assert not np.array_equal(a.step(*ARGS), b.step(*ARGS))
+    with pytest.raises(ConfigError):
+        a.set_params(make_params('classical' if name != 'classical' else 'jung', {}))
+
+
+def test_set_params_with_another_length_unit_resets():
+    a = make_force_controller('adaptive', {'gate': 'none'})
+    for _ in range(50):
+        a.step(*ARGS)
+    a.set_params(make_params('adaptive', {'gate': 'none', 'length_unit': 'm'}))
+    np.testing.assert_array_equal(a.state()['kp'], 0.0)
