@@ -1,0 +1,358 @@
+"""The ``recorder`` node: writes the graph's topics to a rosbag2 MCAP bag.
+
+    ros2 run finger_bringup recorder --ros-args -p output:=runs/demo_bag
+    ros2 run finger_bringup recorder --ros-args -p output:=b \\
+        -p "topics:=['/fingertip_wrench:geometry_msgs/msg/WrenchStamped']"
+
+Subscriptions are ``raw=True``: the CDR bytes DDS delivered go into the bag unchanged
+(:class:`finger_bringup.bag.BagWriter`), stamped with the message's own header stamp.
+QoS is reliable, keep-last ``qos_depth`` (default 1000 = one second at 1 kHz), volatile.
+
+To keep up with ~12 topics at 1 kHz on a shared 2-core machine the node does not hand each
+message to the executor (about 75 µs of executor overhead per message measured here);
+:meth:`Recorder.spin` waits on one reused wait set holding the subscriptions and takes
+every ready message directly (as rclpy's ``wait_for_message`` does), about 20 µs per
+message including the write. The executor still runs ten times a second for the node's
+services (parameters).
+
+SIGINT and SIGTERM stop the loop; the node then takes what is still queued, finalizes the
+bag (last chunk, MCAP summary, ``metadata.yaml``) and exits 0. After a SIGKILL run
+``python -m finger_bringup.bag recover <bag>``.
+
+Progress is published on ``~/status`` (diagnostic_msgs/DiagnosticStatus) after every
+completed chunk and at least once a second: messages written, how many of them are in
+completed chunks (``durable_messages``: what a crash now would keep), chunks, bytes and the
+per-topic counts (``count /topic``).
+"""
+from __future__ import annotations
+
+import importlib
+import signal
+import sys
+import threading
+import time
+from contextlib import ExitStack
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidTopicNameException, ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from finger_bringup.bag import (DEFAULT_CHUNK_SIZE, INFINITE_NS, BagExistsError, BagWriter,
+                                qos_profile_dict, type_description_hash_or_empty)
+from finger_core.errors import ConfigError
+
+#: Every topic of the graph and its type: the recorder's default ``topics``. The graph
+#: runner imports this; names and types are fixed by the nodes that publish them.
+GRAPH_TOPICS: dict[str, str] = {
+    '/clock': 'rosgraph_msgs/msg/Clock',
+    '/joint_states': 'sensor_msgs/msg/JointState',
+    '/fingertip_wrench': 'geometry_msgs/msg/WrenchStamped',
+    '/tendon_states': 'sensor_msgs/msg/JointState',
+    '/environment_pose': 'geometry_msgs/msg/PoseStamped',
+    '/tendon_commands': 'sensor_msgs/msg/JointState',
+    '/fingertip_reference': 'geometry_msgs/msg/PointStamped',
+    '/fingertip_desired': 'geometry_msgs/msg/PointStamped',
+    '/joint_reference': 'sensor_msgs/msg/JointState',
+    '/impedance_controller/adaptive_state': 'sensor_msgs/msg/JointState',
+    '/desired_wrench': 'geometry_msgs/msg/WrenchStamped',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+
+DEFAULT_QOS_DEPTH = 1000
+_WAIT_TIMEOUT_NS = 10_000_000  # longest wait for data before looking at every queue anyway
+_HOUSEKEEPING_PERIOD = 0.1  # s: signals, services (parameters), chunk_interval, status
+# After a wake-up, wait this long (s) before taking: the messages of one 1 ms step arrive
+# within a fraction of a millisecond, so they are taken in one pass (a third of the wake-ups
+# and ~15% less CPU than taking at once, measured with 12 topics at 1 kHz).
+_BATCH_DELAY = 0.0005
+_STATUS_PERIOD = 1.0
+
+
+def topic_specs(topics: dict[str, str] = GRAPH_TOPICS) -> list[str]:
+    """``{name: type}`` -> the ``topics`` parameter value ``['name:type', ...]``."""
+    return [f'{name}:{msgtype}' for name, msgtype in topics.items()]
+
+
+def parse_topic_specs(specs) -> dict[str, str]:
+    """``['name:type', ...]`` -> ``{name: type}``; ConfigError('topics', ...) if malformed."""
+    topics: dict[str, str] = {}
+    for spec in specs:
+        name, sep, msgtype = str(spec).partition(':')
+        name, msgtype = name.strip(), msgtype.strip()
+        parts = msgtype.split('/')
+        if not sep or not name.startswith('/') or len(parts) != 3 or parts[1] != 'msg' \
+                or not all(parts):
+            raise ConfigError('topics', f'{spec!r} is not "/topic_name:pkg/msg/Type"')
+        if name in topics:
+            raise ConfigError('topics', f'{name} is listed twice')
+        topics[name] = msgtype
+    if not topics:
+        raise ConfigError('topics', 'no topic to record')
+    return topics
+
+
+def message_class(msgtype: str):
+    """The Python class of ``pkg/msg/Type`` (ConfigError naming the type if missing)."""
+    package, _, name = msgtype.split('/')
+    try:
+        return getattr(importlib.import_module(f'{package}.msg'), name)
+    except (ImportError, AttributeError):
+        raise ConfigError('topics', f'message type {msgtype} is not installed') from None
+
+
+def _duration_ns(duration) -> int:
+    ns = int(duration.nanoseconds)
+    return INFINITE_NS if ns < 0 or ns > INFINITE_NS else ns
+
+
+def offered_qos(profile) -> dict:
+    """An rclpy QoSProfile (as graph discovery reports it) -> rosbag2 v9 mapping."""
+    return qos_profile_dict(
+        history=profile.history.name.lower(), depth=profile.depth,
+        reliability=profile.reliability.name.lower(),
+        durability=profile.durability.name.lower(),
+        deadline_ns=_duration_ns(profile.deadline), lifespan_ns=_duration_ns(profile.lifespan),
+        liveliness=profile.liveliness.name.lower(),
+        liveliness_lease_duration_ns=_duration_ns(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
+
+
+class Recorder(Node):
+    """Records ``topics`` into the bag directory ``output`` (see the module docstring)."""
+
+    def __init__(self, *, stop_event: threading.Event | None = None, **kwargs):
+        super().__init__('recorder', **kwargs)
+        self._stop_event = stop_event or threading.Event()
+        self.declare_parameter('output', '', ParameterDescriptor(
+            description='Bag directory to create (must not exist; never overwritten). '
+                        'Empty: rosbag2_YYYY_MM_DD-HH_MM_SS in the working directory.',
+            read_only=True))
+        self.declare_parameter('topics', topic_specs(), ParameterDescriptor(
+            description='Topics to record, each "/name:pkg/msg/Type". Default: every topic '
+                        'of the finger graph (finger_bringup.recorder.GRAPH_TOPICS).',
+            read_only=True))
+        self.declare_parameter('chunk_size', DEFAULT_CHUNK_SIZE, ParameterDescriptor(
+            description='Uncompressed MCAP chunk size in bytes; a chunk is compressed (zstd) '
+                        'and written when it exceeds this. A SIGKILL loses at most the chunk '
+                        'in progress.',
+            integer_range=[IntegerRange(from_value=4096, to_value=1 << 30, step=0)],
+            read_only=True))
+        self.declare_parameter('chunk_interval', 1.0, ParameterDescriptor(
+            description='Also write the chunk in progress once it is this old (s, wall '
+                        'clock), bounding the loss after a crash at low rates; 0 = off.',
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0,
+                                                     step=0.0)],
+            read_only=True))
+        self.declare_parameter('qos_depth', DEFAULT_QOS_DEPTH, ParameterDescriptor(
+            description='Depth of each (reliable, keep-last) subscription queue, messages. '
+                        'It must hold what arrives while the recorder is busy.',
+            integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=0)],
+            read_only=True))
+
+        output = self.get_parameter('output').value or time.strftime(
+            'rosbag2_%Y_%m_%d-%H_%M_%S')
+        topics = parse_topic_specs(self.get_parameter('topics').value)
+        classes = {name: message_class(msgtype) for name, msgtype in topics.items()}
+        self._qos = QoSProfile(history=HistoryPolicy.KEEP_LAST,
+                               depth=self.get_parameter('qos_depth').value,
+                               reliability=ReliabilityPolicy.RELIABLE,
+                               durability=DurabilityPolicy.VOLATILE)
+
+        self._bag = BagWriter(
+            output, chunk_size=self.get_parameter('chunk_size').value,
+            chunk_interval=self.get_parameter('chunk_interval').value,
+            custom_data={'recorded_by': 'finger_bringup recorder',
+                         'log_time': 'header.stamp (Clock: clock; receive time if unstamped)'})
+        self._topics = list(topics.items())
+        self._channels: list[int | None] = [None] * len(self._topics)
+        self._max_delay_ns = 0  # longest a message waited in the queue before being taken
+        self._subs = []
+        self._closed = False
+        try:
+            for slot, (name, _) in enumerate(self._topics):
+                self._subs.append(self.create_subscription(
+                    classes[name], name, self._make_callback(slot), self._qos, raw=True))
+            self._status_pub = self.create_publisher(DiagnosticStatus, '~/status', 10)
+        except BaseException:
+            self._bag.close()
+            raise
+        self._last_status = 0.0
+        self._last_chunks = 0
+        self._wakeups = 0
+        self._cpu_start = time.process_time()
+        self.get_logger().info(
+            f'recording {len(self._topics)} topics to {self._bag.path} '
+            f'(chunks of {self._bag.chunk_size} B, zstd; qos depth {self._qos.depth})')
+
+    # -- per message ---------------------------------------------------------------------
+    def _make_callback(self, slot: int):
+        channels = self._channels
+        write = self._bag.write
+
+        def on_message(data: bytes, info: dict | None = None) -> None:
+            channel = channels[slot]
+            if channel is None:
+                channel = self._open_channel(slot)
+            write(channel, data, sequence=info.get('publication_sequence_number') if info else None)
+
+        return on_message
+
+    def _open_channel(self, slot: int) -> int:
+        """Create the topic's MCAP channel, with the QoS its publishers offer right now."""
+        name, msgtype = self._topics[slot]
+        profiles, hashes = [], set()
+        try:
+            for info in self.get_publishers_info_by_topic(name):
+                profiles.append(offered_qos(info.qos_profile))
+                if info.topic_type_hash.version == 1:
+                    hashes.add('RIHS01_' + info.topic_type_hash.value.hex())
+        except Exception as exc:  # noqa: BLE001 - graph query failing must not stop recording
+            self.get_logger().warning(f'{name}: could not query publishers: {exc}')
+        type_hash = hashes.pop() if len(hashes) == 1 else type_description_hash_or_empty(msgtype)
+        self._channels[slot] = self._bag.add_topic(
+            name, msgtype, offered_qos_profiles=profiles, type_description_hash=type_hash)
+        return self._channels[slot]
+
+    # -- loop --------------------------------------------------------------------------
+    def request_stop(self) -> None:
+        """Ask :meth:`spin` to return (safe from a signal handler)."""
+        self._stop_event.set()
+
+    def spin(self, executor=None) -> None:
+        """Record until :meth:`request_stop` (SIGINT/SIGTERM in ``main``) or shutdown.
+
+        Waits until any subscription has data (at most 10 ms), 0.5 ms more for the rest of
+        the step's messages, then takes everything queued on every subscription. The wait
+        set only wakes the loop: with Fast DDS a reader can hold a sample the wait set does
+        not report as ready (seen here at 1 kHz, and for the last sample of a burst until
+        the next one arrives), so readiness is not trusted.
+        """
+        if executor is None:
+            executor = SingleThreadedExecutor(context=self.context)
+            executor.add_node(self)
+        wait_set = _rclpy.WaitSet(len(self._subs), 0, 0, 0, 0, 0, self.context.handle)
+        with ExitStack() as stack:
+            for sub in self._subs:
+                stack.enter_context(sub.handle)
+            entries = [(sub.handle, sub.msg_type, sub.callback) for sub in self._subs]
+            next_housekeeping = 0.0
+            while not self._stop_event.is_set() and self.context.ok():
+                wait_set.clear_entities()
+                for sub in self._subs:
+                    wait_set.add_subscription(sub.handle)
+                wait_set.wait(_WAIT_TIMEOUT_NS)
+                self._wakeups += 1
+                time.sleep(_BATCH_DELAY)  # let the rest of this step's messages arrive
+                first = True
+                for handle, msg_type, callback in entries:
+                    while (taken := handle.take_message(msg_type, True)) is not None:
+                        if first:  # queueing delay, sampled once per wake-up
+                            first = False
+                            delay = time.time_ns() - (taken[1].get('received_timestamp') or 0)
+                            if self._max_delay_ns < delay < 10**11:
+                                self._max_delay_ns = delay
+                        callback(*taken)
+                now = time.monotonic()
+                if now >= next_housekeeping:
+                    next_housekeeping = now + _HOUSEKEEPING_PERIOD
+                    executor.spin_once(timeout_sec=0)
+                    self._bag.poll()
+                    self._maybe_publish_status(now)
+
+    def _drain(self) -> int:
+        n = 0
+        for sub in self._subs:
+            with sub.handle:
+                while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
+                    sub.callback(*taken)
+                    n += 1
+        return n
+
+    # -- status ------------------------------------------------------------------------
+    def _maybe_publish_status(self, now: float) -> None:
+        stats = self._bag.stats()
+        if stats.chunks == self._last_chunks and now - self._last_status < _STATUS_PERIOD:
+            return
+        self._last_chunks, self._last_status = stats.chunks, now
+        self._publish_status('recording')
+
+    def _publish_status(self, message: str) -> None:
+        stats = self._bag.stats()
+        values = [('output', str(self._bag.path)), ('messages', stats.messages),
+                  ('durable_messages', stats.durable_messages), ('chunks', stats.chunks),
+                  ('bytes', stats.bytes_written), ('wakeups', self._wakeups),
+                  ('cpu_s', round(time.process_time() - self._cpu_start, 3)),
+                  ('max_queue_delay_ms', self._max_delay_ns / 1e6),
+                  ('durable_until_ns', '' if stats.durable_until is None else stats.durable_until),
+                  ('last_log_time_ns', '' if stats.last_log_time is None else stats.last_log_time)]
+        values += [(f'count {name}', n) for name, n in stats.counts.items()]
+        msg = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
+                               message=message, hardware_id='',
+                               values=[KeyValue(key=k, value=str(v)) for k, v in values])
+        try:
+            self._status_pub.publish(msg)
+        except Exception:  # noqa: BLE001 - context may be shutting down
+            pass
+
+    @property
+    def counts(self) -> dict[str, int]:
+        return self._bag.counts
+
+    # -- end ---------------------------------------------------------------------------
+    def close(self) -> None:
+        """Take what is still queued, then finalize the bag (summary, metadata.yaml)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            drained = self._drain()
+        except Exception as exc:  # noqa: BLE001 - finalize what we have regardless
+            drained = 0
+            self.get_logger().warning(f'could not take the queued messages: {exc}')
+        for slot, channel in enumerate(self._channels):
+            if channel is None:  # never published: listed with 0 messages
+                self._open_channel(slot)
+        metadata = self._bag.close()
+        self._publish_status('finalized')
+        counts = ', '.join(f'{t["topic_metadata"]["name"]} {t["message_count"]}'
+                           for t in metadata['topics_with_message_count'])
+        self.get_logger().info(
+            f'bag {self._bag.path} finalized: {metadata["message_count"]} messages '
+            f'({drained} taken at shutdown; {self._wakeups} wake-ups, '
+            f'{time.process_time() - self._cpu_start:.2f} s CPU, longest queueing '
+            f'{self._max_delay_ns / 1e6:.1f} ms): {counts}')
+
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    try:
+        node = Recorder(stop_event=stop)
+        node.spin()
+        return 0
+    except (ConfigError, BagExistsError, ParameterException, InvalidTopicNameException) as exc:
+        print(f'[ERROR] [recorder]: {exc}', file=sys.stderr, flush=True)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
