@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gc
 import json
 import math
 import os
@@ -36,6 +37,13 @@ from finger_bringup.recorder import GRAPH_TOPICS
 pytestmark = pytest.mark.integration
 
 STEP_NS = 1_000_000  # 1 ms: the stamp of step k is k * STEP_NS
+_UNTIL_SIGNAL_STEPS = 6000  # what a publisher told to run until SIGUSR1 prepares
+# History depth of the test publishers (reliable, keep-last). A keep-last writer drops its
+# oldest samples when the history is full, acknowledged or not, so the depth is the time a
+# recorder may stall before data is lost: 100 ms at depth 100. On this shared 2-core machine
+# stalls of 160-180 ms were measured with colleagues' graphs running (load 3-4), losing a few
+# messages in 10 s at depth 100 and none at depth 1000. See docs/recording.md.
+PUBLISHER_DEPTH = 1000
 JOINTS = ['j1_abduction', 'j2_mcp', 'j3_pip', 'j4_dip']
 TENDONS = ['t1', 't2', 't3', 't4']
 ADAPTIVE = [f'{p}_{a}' for p in ('g', 'kp', 'kv', 'e') for a in 'xyz']
@@ -118,35 +126,31 @@ def plain(obj):
 
 def publisher_main(argv) -> int:
     parser = argparse.ArgumentParser()
-    parser.add_argument('--steps', type=int, default=0, help='0: until SIGUSR1')
+    parser.add_argument('--steps', type=int, default=0,
+                        help=f'0: until SIGUSR1 (at most {_UNTIL_SIGNAL_STEPS})')
     parser.add_argument('--rate', type=float, default=1000.0)
     args = parser.parse_args(argv)
 
     import rclpy
     from rclpy.duration import Duration
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from rclpy.serialization import serialize_message
 
     stop = {'flag': False}
     signal.signal(signal.SIGUSR1, lambda *_: stop.update(flag=True))
     rclpy.init()
     node = rclpy.create_node('recorder_test_publisher')
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    qos = QoSProfile(depth=PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
     pubs = {}
     for topic in GRAPH_TOPICS:
         pubs[topic] = node.create_publisher(type(build_message(topic, 0)), topic, qos)
-    # Messages are built and serialized ahead of time (a head start before "ready", then in
-    # the slack of each 1 ms period), so that publishing itself is cheap and on time.
-    limit = args.steps or 10**9
-    ahead: deque = deque()
-    built = 0
-
-    def build_step(k: int):
-        return [(pubs[t], serialize_message(build_message(t, k))) for t in pubs]
-
-    while built < min(limit, 3000):
-        ahead.append(build_step(built))
-        built += 1
+    # Every message is built before publishing starts, so that publishing is cheap and on
+    # time (the recorder, not this process, should get the CPU). They are published as
+    # message objects, serialized by the RMW like any node's: rclpy's serialize_message
+    # returns 8 stray bytes after a JointState ending in empty sequences, which rosbags
+    # then (rightly) refuses to decode.
+    limit = args.steps or _UNTIL_SIGNAL_STEPS
+    ahead = deque([(pubs[t], build_message(t, k)) for t in pubs] for k in range(limit))
+    gc.freeze()  # no collector passes over these objects while publishing
     deadline = time.monotonic() + 60
     while any(p.get_subscription_count() < 1 for p in pubs.values()):
         if time.monotonic() > deadline:
@@ -159,13 +163,6 @@ def publisher_main(argv) -> int:
     start = time.perf_counter()
     k = late = 0
     while not stop['flag'] and k < limit:
-        while built < limit and len(ahead) < 5000 and \
-                start + k * period - time.perf_counter() > 0.0005:
-            ahead.append(build_step(built))
-            built += 1
-        if not ahead:
-            ahead.append(build_step(built))
-            built += 1
         delay = start + k * period - time.perf_counter()
         if delay > 0:
             time.sleep(delay)
