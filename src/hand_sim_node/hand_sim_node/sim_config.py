@@ -114,7 +114,7 @@ class PhysicsConfig:
 
     control_dt: float = field(default=0.001, metadata={
         'description': 'control period (s): one step() of the simulator', 'range': (1e-5, 0.1)})
-    substeps: int = field(default=5, metadata={
+    substeps: int = field(default=4, metadata={
         'description': 'MuJoCo physics steps per control period', 'range': (1, 1000)})
     integrator: str = field(default='implicitfast', metadata={
         'description': "MuJoCo integrator: 'Euler', 'RK4', 'implicit' or 'implicitfast'"})
@@ -150,7 +150,7 @@ class TendonConfig:
     stiffness: float = field(default=1.0e5, metadata={
         'description': 'tendon stiffness k (N/m): 1 mm UHMWPE braid, EA = 30 kN, 0.30 m long',
         'range': (1.0, 1e12)})
-    damping: float = field(default=10.0, metadata={
+    damping: float = field(default=30.0, metadata={
         'description': 'tendon viscous damping c (N s/m) on the stretch rate', 'range': (0.0, 1e9)})
     pretension: float = field(default=60.0, metadata={
         'description': 'pretension (N) from the null space of R, smallest tendon', 'range': (1e-6, 1e6)})

@@ -94,8 +94,8 @@ def coupling_polycoef(lo: float = COUPLING_FIT_RANGE[0], hi: float = COUPLING_FI
     return tuple(float(ci) for ci in c), err
 
 
-#: Length of the float block a SimState's arrays are read-only views of.
-_STATE_FLOATS = 58
+_ZERO1 = np.zeros(1)
+_ZERO4 = np.zeros(4)
 
 
 def _contiguous(idx) -> slice:
@@ -311,11 +311,11 @@ class FingerSimulator:
         mujoco.mj_setConst(m, self.data)
         self.contact_compliance = self._contact_compliance()
         spring_compliance = 1.0 / env.stiffness - self.contact_compliance
-        if spring_compliance < 0.5 / env.stiffness:
+        if spring_compliance < 0.1 / env.stiffness:  # the spring would be > 10x the surface
             raise ConfigError('environment.stiffness',
                               f'{env.stiffness} N/m is stiffer than this contact model can represent '
-                              f'(its own compliance is {self.contact_compliance:.3g} m/N; '
-                              f'at most {0.5 / self.contact_compliance:.3g} N/m)')
+                              f'(its own compliance is {self.contact_compliance:.3g} m/N at this '
+                              f'timestep; at most {0.9 / self.contact_compliance:.3g} N/m)')
         self.spring_stiffness = 1.0 / spring_compliance
         m.jnt_stiffness[self._env_spring_jnt] = self.spring_stiffness
         self._pre_over_k = self.pretension / td.stiffness
@@ -326,6 +326,7 @@ class FingerSimulator:
         self._bias = np.asarray(s.bias, dtype=float)
         self._alpha = (1.0 - math.exp(-2.0 * math.pi * s.lowpass_cutoff * ph.control_dt)
                        if s.lowpass_cutoff > 0.0 else 1.0)
+        self._ideal_sensor = not self._noisy and not np.any(self._bias) and self._alpha == 1.0
         self._split = ph.integrator != 'RK4'
 
     def _contact_compliance(self) -> float:
@@ -364,14 +365,14 @@ class FingerSimulator:
         self._k = 0
         self._rng = np.random.default_rng(self.config.sensor.seed)
         self._spool = self.initial_spool_command()
-        self._at_limit = np.zeros(4, dtype=bool)
-        d.ctrl[self._act] = self._spool
+        self._at_limit = self._no_limit
+        self._apply_command()
         self._pin_environment(0)
         mujoco.mj_forward(m, d)
         self._check()
         self._wrench_true, self._in_contact, self._link_contact = self._contact_wrench()
         self._filtered = self._wrench_true.copy()
-        self._filtered[:3] += self._bias
+        self._filtered[:3] += self._bias  # the filter starts at the (noise-free) first reading
         self._state = None
 
     def set_spool_command(self, s):
@@ -400,7 +401,8 @@ class FingerSimulator:
         """Teleport the finger joints to q (4,) rad (and qd (4,) rad/s, default 0), then forward.
 
         For tests and initial poses; the DIP coupling is not enforced by this call (pass a
-        consistent θ4, e.g. from ``finger_core.kinematics.coupled_joints``).
+        consistent θ4, e.g. from ``finger_core.kinematics.coupled_joints``). The pending spool
+        command is applied too, so the returned state's tensions belong to it.
         """
         q = np.asarray(q, dtype=float)
         qd = np.zeros(4) if qd is None else np.asarray(qd, dtype=float)
@@ -408,6 +410,7 @@ class FingerSimulator:
             raise InputError(f'joint state must be finite (4,) arrays, got {q!r}, {qd!r}')
         self.data.qpos[self._qadr] = q
         self.data.qvel[self._vadr] = qd
+        self._apply_command()
         mujoco.mj_forward(self.model, self.data)
         self._check()
         self._wrench_true, self._in_contact, self._link_contact = self._contact_wrench()
@@ -420,7 +423,7 @@ class FingerSimulator:
         non-finite state; the simulator is then left as it is (never silently reset).
         """
         m, d = self.model, self.data
-        self._v_ctrl[:] = self._spool
+        self._apply_command()
         n = self.config.physics.substeps
         if self._split:
             # mj_forward of the previous step() holds the position/velocity stage: finish it
@@ -454,6 +457,12 @@ class FingerSimulator:
         return path
 
     # ------------------------------------------------------------------ internals
+    def _apply_command(self):
+        """The pending spool command becomes the one in MuJoCo's ctrl (and in the state)."""
+        self._applied = self._spool
+        self._applied_at_limit = self._at_limit
+        self._v_ctrl[:] = self._spool
+
     def _pin_environment(self, k: int):
         """Prescribed surface motion over [t_k, t_k+1]: pose at t_k, mean velocity of the period."""
         dt = self.config.physics.control_dt
@@ -513,45 +522,39 @@ class FingerSimulator:
         return np.array((fx, fy, fz, tx, ty, tz)), touching, link
 
     def _update_sensor(self):
+        """Fingertip force sensor: lowpass(true + bias + noise) on the force, lowpass(true) on
+        the torque (first-order, y += a (x - y), a = 1 - exp(-2π fc dt)); seeded noise."""
         self._wrench_true, self._in_contact, self._link_contact = self._contact_wrench()
+        if self._ideal_sensor:
+            self._filtered = self._wrench_true
+            return
         raw = self._wrench_true.copy()
         raw[:3] += self._bias
         if self._noisy:
             raw[:3] += self._rng.standard_normal(3) * self._noise_std
-        self._filtered += self._alpha * (raw - self._filtered)
+        self._filtered = self._filtered + self._alpha * (raw - self._filtered)
 
     def _make_state(self) -> SimState:
         td = self.config.tendons
-        b = np.empty(_STATE_FLOATS)
-        b[0:4] = self._v_q
-        b[4:8] = self._v_qd
-        b[8:11] = self._v_tau
-        b[11] = 0.0
-        length = b[12:16]
-        length[:] = self._v_len
-        stretch = b[16:20]
-        np.add(self._pre_over_k, length, out=stretch)
-        stretch += self._spool
-        b[20:24] = self._spool
-        tension = b[24:28]
-        np.negative(self._v_frc, out=tension)
+        # one float block, its slices are the state's (read-only) arrays
+        b = np.concatenate((self._v_q, self._v_qd, self._v_tau, _ZERO1, self._v_len, self._v_len,
+                            self._applied, self._v_frc, _ZERO4, self._filtered, self._wrench_true,
+                            self._v_tip, self._v_cyl_pos, self._v_cyl_quat, self._v_vel))
+        stretch, tension, vel = b[16:20], b[24:28], b[54:58]
+        stretch += self._pre_over_k
+        stretch += self._applied
+        np.negative(tension, out=tension)
         b[28:32] = motor_torque(tension, td.screw_pitch)  # Eq. 4
-        b[32:38] = self._filtered
-        b[38:44] = self._wrench_true
-        b[44:47] = self._v_tip
-        b[47:50] = self._v_cyl_pos
-        b[50:54] = self._v_cyl_quat
-        demand = b[54:58]
-        np.multiply(self._v_vel, td.damping, out=demand)
-        demand += td.stiffness * stretch
+        vel *= td.damping
+        vel += td.stiffness * stretch  # now the elastic demand k δ + c δ̇
         flags = np.empty(12, dtype=bool)
-        flags[0:4] = self._at_limit
+        flags[0:4] = self._applied_at_limit
         np.less(tension, td.slack_threshold, out=flags[4:8])
-        np.greater(demand, td.max_tension, out=flags[8:12])
-        b.flags.writeable = False
+        np.greater(vel, td.max_tension, out=flags[8:12])
+        b.flags.writeable = False  # views taken from here on are read-only too
         flags.flags.writeable = False
         k = self._k
-        return SimState(k, k * self.config.physics.control_dt, b[0:4], b[4:8], b[8:12], length,
-                        stretch, b[20:24], flags[0:4], tension, b[28:32], flags[4:8], flags[8:12],
+        return SimState(k, k * self.config.physics.control_dt, b[0:4], b[4:8], b[8:12], b[12:16],
+                        b[16:20], b[20:24], flags[0:4], b[24:28], b[28:32], flags[4:8], flags[8:12],
                         b[32:38], b[38:44], bool(self._in_contact), bool(self._link_contact),
                         b[44:47], b[47:54])

@@ -22,8 +22,8 @@
   -->
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.0002" integrator="implicitfast" cone="elliptic" impratio="10"
-    gravity="0 0 -9.81">
+  <option timestep="0.00025" integrator="implicitfast" cone="elliptic" impratio="10"
+    tolerance="1e-12" gravity="0 0 -9.81">
     <flag autoreset="disable"/>
   </option>
 
@@ -50,7 +50,7 @@
       <default class="tendon_drive">
         <!-- force = -k*ctrl - f_pre - k*length - c*velocity, clamped to [-max_tension, 0] -->
         <general dyntype="none" gaintype="fixed" biastype="affine" gainprm="-100000"
-          biasprm="-60 -100000 -10" forcelimited="true" forcerange="-250 0" ctrllimited="true"
+          biasprm="-60 -100000 -30" forcelimited="true" forcerange="-250 0" ctrllimited="true"
           ctrlrange="-0.025 0.025"/>
       </default>
     </default>
@@ -138,7 +138,7 @@
     <!-- theta4 = poly(theta3), Eq. 17 branch -1; solref is rewritten to 2 timesteps at load -->
     <joint name="dip_coupling" joint1="j4_dip" joint2="j3_pip"
       polycoef="-0.00591931311631 0.143276987138 -0.4362991257 -0.156388526409 -0.0207393566381"
-      solref="0.0004 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
+      solref="0.0005 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
   </equality>
 
   <actuator>

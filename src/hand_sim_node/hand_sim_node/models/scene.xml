@@ -78,7 +78,7 @@
          stiff (constant impedance 0.9, timeconst rewritten to 2 timesteps at load); its small
          static compliance (1 - d) A tc^2 is subtracted from the spring's (docs/model.md) -->
     <pair name="fingertip_contact" geom1="fingertip_pad" geom2="env_surface" condim="3"
-      friction="0.28 0.28 0.005 0.0001 0.0001" solref="0.0004 1"
+      friction="0.28 0.28 0.005 0.0001 0.0001" solref="0.0005 1"
       solimp="0.9 0.9 0.001 0.5 2"/>
   </contact>
 </mujoco>
