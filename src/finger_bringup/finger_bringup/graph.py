@@ -27,6 +27,16 @@ from .graph_spec import GRAPH, RECORDER, NodeSpec
 from .scenario import Scenario, load_scenario
 
 
+def _die_with_parent():
+    """In the child: receive SIGTERM if the runner dies (even by SIGKILL), so no node outlives it."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL('libc.so.6', use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
 def executable_path(spec: NodeSpec) -> str:
     from ament_index_python.packages import get_package_prefix
     return os.path.join(get_package_prefix(spec.package), 'lib', spec.package, spec.executable)
@@ -78,7 +88,8 @@ class GraphRunner:
         if spec.name == 'hand_sim_node':
             # lockstep starts once every subscriber of /joint_states is matched:
             # impedance_controller and tendon_controller, plus the recorder
-            argv += ['-p', f'expected_state_subscribers:={2 + (1 if self.record else 0)}']
+            argv += ['-p', f'expected_state_subscribers:={2 + (1 if self.record else 0)}',
+                     '-p', 'wait_for_nodes:=[' + ','.join(s.name for s in GRAPH[1:]) + ']']
         for p in self.extra_params.get(spec.name, []):
             argv += ['-p', p]
         return argv
@@ -87,7 +98,7 @@ class GraphRunner:
         log_path = os.path.join(self.run_dir, f'{spec.name}.log')
         fh = open(log_path, 'wb')
         popen = subprocess.Popen(argv, env=self.env, stdout=fh, stderr=subprocess.STDOUT,
-                                 start_new_session=True)
+                                 start_new_session=True, preexec_fn=_die_with_parent)
         fh.close()
         proc = Proc(spec, popen, log_path, argv)
         self.procs.append(proc)
@@ -119,6 +130,8 @@ class GraphRunner:
             deadline = time.monotonic() + self.start_timeout
             while True:
                 dead = self.dead()
+                if [p.spec.name for p in dead] == ['hand_sim_node'] and dead[0].popen.returncode == 0:
+                    return  # a very short scenario already finished
                 if dead:
                     raise GraphError(self._death_report(dead))
                 missing = want - self.node_names()

@@ -56,6 +56,9 @@ def _check_value(key: str, value: Any, default: Any, source: str | None) -> Any:
     if isinstance(default, tuple):
         if not isinstance(value, (list, tuple)):
             raise ConfigError(key, f'must be a list of {len(default)} values, got {value!r}', source)
+        if default and all(isinstance(d, str) for d in default):
+            # a list of names: any length
+            return tuple(_check_value(f'{key}[{i}]', v, '', source) for i, v in enumerate(value))
         if len(default) and len(value) != len(default):
             raise ConfigError(key, f'must have {len(default)} entries, got {len(value)}', source)
         return tuple(_check_value(f'{key}[{i}]', v, d, source)

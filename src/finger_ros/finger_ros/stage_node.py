@@ -14,10 +14,16 @@ import time
 from typing import Any, Callable
 
 from rclpy.node import Node
+from std_msgs.msg import String
 
 from finger_core.errors import FingerError, InputError
-from finger_ros.qos import STATE_QOS
+from finger_ros.qos import LATCHED_QOS, STATE_QOS
 from finger_ros.stamps import stamp_to_ns
+
+#: Transient-local topic on which each controller node announces (its node name) that every
+#: one of its publishers and subscriptions is matched; the simulator starts lockstep once the
+#: nodes it waits for have announced, so no message of the first step is lost.
+READY_TOPIC = '/loop_ready'
 
 
 class StageNode(Node):
@@ -32,6 +38,24 @@ class StageNode(Node):
         self._warn_t: dict[str, float] = {}
         self.processed = 0
         self.rejected = 0
+        self._subs = []
+        self._pubs = []
+        self._ready_pub = self.create_publisher(String, READY_TOPIC, LATCHED_QOS)
+        self._ready_timer = self.create_timer(0.02, self._check_ready)
+
+    def create_loop_publisher(self, msg_type, topic: str, qos=STATE_QOS):
+        """A publisher on the control loop (readiness waits until it is matched)."""
+        pub = self.create_publisher(msg_type, topic, qos)
+        self._pubs.append(pub)
+        return pub
+
+    def _check_ready(self):
+        """Announce readiness once every loop endpoint of this node is matched."""
+        if all(s.get_publisher_count() >= 1 for s in self._subs) and \
+                all(p.get_subscription_count() >= 1 for p in self._pubs):
+            self._ready_pub.publish(String(data=self.get_name()))
+            self.get_logger().info('all loop topics matched: ready')
+            self._ready_timer.cancel()
 
     def add_input(self, msg_type, topic: str, convert: Callable[[Any, str], Any], qos=STATE_QOS):
         self._inputs.append(topic)
@@ -39,7 +63,9 @@ class StageNode(Node):
         def callback(msg, _topic=topic):
             self._on_input(_topic, msg, convert)
 
-        return self.create_subscription(msg_type, topic, callback, qos)
+        sub = self.create_subscription(msg_type, topic, callback, qos)
+        self._subs.append(sub)
+        return sub
 
     def warn_throttled(self, key: str, text: str, period: float = 1.0):
         now = time.monotonic()
@@ -49,6 +75,11 @@ class StageNode(Node):
 
     def _on_input(self, topic: str, msg, convert):
         ns = stamp_to_ns(msg.header.stamp)
+        if ns == self._last_ns and topic == self._inputs[0]:
+            # the simulator re-sent a state whose result got lost: send the result again
+            self.warn_throttled('resend', f'{topic}: step {ns} ns again; re-sending its output')
+            self.hold(ns)
+            return
         if ns <= self._last_ns:
             self.warn_throttled(f'stale{topic}', f'{topic}: stale stamp {ns} ns (already at '
                                 f'{self._last_ns} ns); dropped')

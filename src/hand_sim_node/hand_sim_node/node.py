@@ -27,14 +27,15 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import UInt64
+from std_msgs.msg import String, UInt64
 
 from finger_core.errors import FingerError, InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
 from finger_ros.conversions import fill_wrench, named_arrays
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
-from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
+from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS, STATE_QOS
+from finger_ros.stage_node import READY_TOPIC
 from finger_ros.stamps import stamp_to_ns
 
 from .node_params import SimNodeParams
@@ -72,6 +73,9 @@ class HandSimNode(Node):
         self._pub_missed = self.create_publisher(UInt64, '~/missed_periods', DIAGNOSTICS_QOS)
         self._sub_cmd = self.create_subscription(JointState, '/tendon_commands', self._on_command,
                                                  COMMAND_QOS)
+        self._ready_nodes: set[str] = set()
+        self.create_subscription(String, READY_TOPIC, lambda m: self._ready_nodes.add(m.data),
+                                 LATCHED_QOS)
         # preallocated messages (filled in place each step)
         self._m_clock, self._m_joints, self._m_wrench = Clock(), JointState(), WrenchStamped()
         self._m_tendons, self._m_env = JointState(), PoseStamped()
@@ -209,21 +213,13 @@ class HandSimNode(Node):
             self.get_logger().info(f'{why}; {self.published} states published')
 
     # ---------------------------------------------------------------- start-up
-    #: intermediate topics of the loop that must have a publisher and a subscriber before
-    #: lockstep starts (seen through discovery; the simulator's own endpoints are checked
-    #: by their matched counts)
-    LOOP_TOPICS = ('/fingertip_reference', '/joint_reference')
-
     def _graph_ready(self) -> bool:
+        """Own endpoints matched, and every node of ``wait_for_nodes`` announced on
+        /loop_ready that all of its loop endpoints are matched."""
         p = self._node_params.value
-        if p.expected_state_subscribers == 0:
-            return self._sub_cmd.get_publisher_count() >= 1
         return (self._pub_joints.get_subscription_count() >= p.expected_state_subscribers
-                and self._pub_wrench.get_subscription_count() >= 1
                 and self._sub_cmd.get_publisher_count() >= 1
-                and (p.expected_state_subscribers < 2 or all(
-                    self.count_publishers(t) >= 1 and self.count_subscribers(t) >= 1
-                    for t in self.LOOP_TOPICS)))
+                and {n for n in p.wait_for_nodes if n} <= self._ready_nodes)
 
     def _wait_for_graph(self, executor) -> bool:
         p = self._node_params.value
@@ -233,7 +229,8 @@ class HandSimNode(Node):
                 self.get_logger().error(
                     f'graph not up after {p.start_timeout} s: /joint_states has '
                     f'{self._pub_joints.get_subscription_count()} subscribers, /tendon_commands '
-                    f'{self._sub_cmd.get_publisher_count()} publishers')
+                    f'{self._sub_cmd.get_publisher_count()} publishers, ready nodes '
+                    f'{sorted(self._ready_nodes)} of {list(p.wait_for_nodes)}')
                 return False
             executor.spin_once(timeout_sec=0.05)
         return True
@@ -246,6 +243,7 @@ class HandSimNode(Node):
                 self.exit_code = 1
                 return
             self.get_logger().info('graph up: starting lockstep')
+            self._last_progress = time.monotonic()
             self._publish_state()
             self._advance()
             while rclpy.ok(context=self.context) and not self.done:

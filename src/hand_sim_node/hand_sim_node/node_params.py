@@ -24,6 +24,9 @@ class SimNodeParams:
     expected_state_subscribers: int = field(default=1, metadata={
         'description': 'lockstep starts once /joint_states has this many matched subscribers',
         'range': (0, 100)})
+    wait_for_nodes: tuple = field(default=('',), metadata={
+        'description': "lockstep starts once these nodes announced on /loop_ready that their loop "
+                       "topics are matched ('' = none; the graph runner lists the controllers)"})
     start_timeout: float = field(default=60.0, metadata={
         'description': 'wall-clock seconds to wait for the graph before giving up (exit 1)',
         'range': (0.1, 3600.0)})

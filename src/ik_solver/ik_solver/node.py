@@ -34,7 +34,7 @@ class IkSolverNode(StageNode):
         from .solver import IKParams
         self._params = DataclassParameters(self, IKParams, on_change=self._on_params)
         self.solver = IKSolver(self._params.value)
-        self._pub = self.create_publisher(JointState, '/joint_reference', STATE_QOS)
+        self._pub = self.create_loop_publisher(JointState, '/joint_reference', STATE_QOS)
         self._pub_status = self.create_publisher(DiagnosticStatus, '~/status', DIAGNOSTICS_QOS)
         self.add_input(PointStamped, '/fingertip_reference', _point)
         self._msg = JointState()

@@ -46,7 +46,7 @@ class ImpedanceControllerNode(StageNode):
         self._params = DataclassParameters(self, ImpedanceNodeParams, on_change=self._on_params)
         self.stage = ImpedanceStage(self._params.value, dt)
         self._dt_ns = int(round(dt * 1e9))
-        self._pub_xr = self.create_publisher(PointStamped, '/fingertip_reference', STATE_QOS)
+        self._pub_xr = self.create_loop_publisher(PointStamped, '/fingertip_reference', STATE_QOS)
         self._pub_xd = self.create_publisher(PointStamped, '/fingertip_desired', STATE_QOS)
         self._pub_thd = self.create_publisher(JointState, '/joint_desired', STATE_QOS)
         self._pub_state = self.create_publisher(JointState, '~/adaptive_state', STATE_QOS)

@@ -31,7 +31,7 @@ class TendonControllerNode(StageNode):
         self.dt = float(self.get_parameter('control_dt').value)
         self._params = DataclassParameters(self, TendonControllerParams, on_change=self._on_params)
         self.controller = TendonPositionController(self._params.value)
-        self._pub = self.create_publisher(JointState, '/tendon_commands', COMMAND_QOS)
+        self._pub = self.create_loop_publisher(JointState, '/tendon_commands', COMMAND_QOS)
         self.add_input(JointState, '/joint_reference', _joints)
         self.add_input(JointState, '/joint_states', _joints)
         self._msg = JointState()

@@ -1,0 +1,145 @@
+"""The full graph of separate processes (issue 5 acceptance):
+
+* in lockstep it reproduces the embedded runner's time series (same D) to < 1e-9, and two
+  graph runs are bit-identical;
+* /fingertip_wrench and /joint_states carry exactly one message per 1 ms of sim time;
+* killing any node makes the graph runner name it and exit non-zero.
+"""
+import os
+import re
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from sensor_msgs.msg import JointState
+
+from rosgraph import Probe, ros_env, unique_domain_id, wait_for
+
+pytestmark = pytest.mark.integration
+
+SCENARIO = 'contact_10k'
+DURATION = 0.7      # s of sim time: through the first contact at ~0.48 s
+
+
+def run_graph_collect(domain, tmp_path, delay=1, duration=DURATION):
+    """Start the graph runner, collect the loop's topics with a probe, return arrays by step."""
+    topics = {'/joint_states': JointState, '/fingertip_wrench': WrenchStamped,
+              '/fingertip_reference': PointStamped, '/joint_reference': JointState,
+              '/tendon_commands': JointState}
+    with Probe(domain, 'collector') as probe:
+        for t, ty in topics.items():
+            probe.subscribe(ty, t)
+        argv = [sys.executable, '-m', 'finger_bringup.graph', SCENARIO, '--duration', str(duration),
+                '--delay', str(delay), '--run-dir', str(tmp_path / 'run'),
+                '-p', 'hand_sim_node:expected_state_subscribers:=3']
+        proc = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+        try:
+            n = int(round(duration / 0.001)) + 1
+            probe.wait_for(lambda: len(probe.messages['/joint_states']) >= n and
+                           len(probe.messages['/tendon_commands']) >= n - delay
+                           or proc.poll() is not None, 240, 'the whole run')
+            out, _ = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == 0, out
+        # drain what is still in flight
+        for _ in range(20):
+            probe.spin_once(0.01)
+        return probe.messages, out
+
+
+def by_step(msgs, attr):
+    return {m.header.stamp.sec * 1000 + m.header.stamp.nanosec // 1_000_000: attr(m) for m in msgs}
+
+
+def arrays(messages):
+    return {
+        'theta_e': by_step(messages['/joint_states'], lambda m: np.array(m.position)),
+        'fe': by_step(messages['/fingertip_wrench'],
+                      lambda m: np.array([m.wrench.force.x, m.wrench.force.y, m.wrench.force.z])),
+        'xr': by_step(messages['/fingertip_reference'], lambda m: np.array([m.point.x, m.point.y, m.point.z])),
+        'theta_r': by_step(messages['/joint_reference'], lambda m: np.array(m.position)),
+        'cmd': by_step(messages['/tendon_commands'], lambda m: np.array(m.position)),
+    }
+
+
+@pytest.fixture(scope='module')
+def graph_runs(tmp_path_factory):
+    domain = unique_domain_id()
+    first = run_graph_collect(domain, tmp_path_factory.mktemp('g1'))
+    second = run_graph_collect(domain, tmp_path_factory.mktemp('g2'))
+    return first, second
+
+
+@pytest.fixture(scope='module')
+def embedded_run():
+    from finger_bringup.embedded import run_embedded
+    from finger_bringup.scenario import load_scenario
+    return run_embedded(load_scenario(SCENARIO, {'duration': DURATION, 'lockstep_delay': 1}))
+
+
+def test_exactly_one_message_per_step(graph_runs):
+    (messages, _), _ = graph_runs
+    n = int(round(DURATION / 0.001)) + 1
+    for topic in ('/joint_states', '/fingertip_wrench'):
+        steps = [m.header.stamp.sec * 1000 + m.header.stamp.nanosec // 1_000_000 for m in messages[topic]]
+        assert steps == list(range(n)), topic
+
+
+def test_graph_reproduces_embedded_runner(graph_runs, embedded_run):
+    (messages, _), _ = graph_runs
+    got = arrays(messages)
+    ts = embedded_run
+    n = ts.n
+    for name, col in (('theta_e', 'theta_e'), ('fe', 'fe'), ('xr', 'xr'), ('theta_r', 'theta_r'),
+                      ('cmd', 'cmd')):
+        steps = sorted(k for k in got[name] if k < n)
+        assert len(steps) >= n - 1, name
+        g = np.array([got[name][k] for k in steps])
+        e = ts[col][steps]
+        assert np.max(np.abs(g - e)) < 1e-9, name
+    # the run actually made contact, so the comparison covers force control too
+    assert np.max(np.abs(ts['fe'])) > 1.0
+
+
+def test_two_graph_runs_are_bit_identical(graph_runs):
+    (a, _), (b, _) = graph_runs
+    ga, gb = arrays(a), arrays(b)
+    for name in ga:
+        common = sorted(set(ga[name]) & set(gb[name]))
+        assert len(common) >= int(DURATION * 1000)
+        x = np.array([ga[name][k] for k in common])
+        y = np.array([gb[name][k] for k in common])
+        assert np.array_equal(x.view(np.uint64), y.view(np.uint64)), name
+
+
+@pytest.mark.parametrize('victim', ['hand_sim_node', 'impedance_controller', 'ik_solver', 'tendon_controller'])
+def test_killing_a_node_fails_the_runner_naming_it(victim, tmp_path):
+    domain = unique_domain_id()
+    argv = [sys.executable, '-m', 'finger_bringup.graph', SCENARIO, '--duration', '600',
+            '--mode', 'realtime', '--run-dir', str(tmp_path / 'run')]
+    proc = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    lines = []
+    try:
+        def up():
+            line = proc.stdout.readline()
+            lines.append(line)
+            return 'all nodes up' in line or proc.poll() is not None
+        wait_for(up, 120, message='all nodes up')
+        m = re.search(rf'{victim} \(pid (\d+)\)', lines[-1])
+        assert m, ''.join(lines)
+        os.kill(int(m.group(1)), signal.SIGKILL)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    out = ''.join(lines) + out
+    assert proc.returncode != 0, out
+    assert f'node {victim} killed by signal 9' in out, out
