@@ -475,10 +475,12 @@ class FingerSimulator:
     def _check(self):
         d = self.data
         if self._warnings.any():
-            names = [_WARNING_NAMES.get(i, str(i)) for i in np.flatnonzero(self._warnings)]
+            texts = [f'{_WARNING_NAMES.get(i, str(i))} ({mujoco.mju_warningText(i, d.warning[i].lastinfo)})'
+                     for i in np.flatnonzero(self._warnings)]
             raise SimulationInstabilityError(
-                f'MuJoCo warning {", ".join(names)} at step {self._k} (t = {self._k * self.control_dt:.4f} s): '
-                'the physics diverged; reduce physics.control_dt/substeps or the stiffness')
+                f'MuJoCo warning {"; ".join(texts)} at step {self._k} '
+                f'(t = {self._k * self.control_dt:.4f} s): the physics diverged; reduce '
+                'physics.control_dt/substeps or the stiffness')
         # a NaN/Inf anywhere reaches qvel within one step (and MuJoCo flags qacc itself)
         qd, q = self._v_qdall, self._v_qall
         if not (math.isfinite(float(qd @ qd)) and math.isfinite(float(q @ q))):

@@ -188,7 +188,7 @@ def test_hold_command_holds_the_pose():
 
 # ---------------------------------------------------------------------------------- coupling
 def test_theta4_follows_eq17_in_motion():
-    """|θ4 - Eq. 17(θ3)| < 1e-3 rad while θ3 sweeps the joint range at up to ~30 rad/s.
+    """|θ4 - Eq. 17(θ3)| < 1e-3 rad while θ3 sweeps the joint range at up to ~14 rad/s.
 
     The surface is moved out of reach: an impact of the fingertip at 14 rad/s adds a
     transient constraint violation of ~4e-4 rad (still < 1e-3 in total, docs/model.md)."""
@@ -367,14 +367,18 @@ def test_bit_identical_runs():
 
 
 # ---------------------------------------------------------------------------------- instability
-def test_absurd_tendon_stiffness_raises_the_instability_error():
+def test_absurd_tendon_stiffness_raises_the_instability_error(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends its warnings to ./MUJOCO_LOG.TXT
     # (with the default 250 N drive limit the clamped tension cannot diverge)
     sim = make(tendons={'stiffness': 1e10, 'damping': 0.0, 'max_tension': 1e9})
-    with pytest.raises(SimulationInstabilityError, match='step'):
+    with pytest.raises(SimulationInstabilityError, match='mjWARN_BAD.*at step'):
         run(sim, paper_push(sim), 500)
+    with pytest.raises(SimulationInstabilityError):  # and it stays so: no silent reset
+        sim.step()
 
 
-def test_absurd_surface_stiffness_raises_the_instability_error():
+def test_absurd_surface_stiffness_raises_the_instability_error(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     sim = make(environment={'stiffness': 4e5, 'damping': 0.0})  # spring 3.2e6 N/m on 10 g
     with pytest.raises(SimulationInstabilityError):
         run(sim, paper_push(sim, 0.05), 1000)

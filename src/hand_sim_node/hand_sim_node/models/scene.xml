@@ -2,12 +2,13 @@
   <!--
     The finger of finger.xml and the environment of Section 4: a rigid cylinder (axis along
     finger_base z) on a spring-mounted slide along the contact normal n = [-3, 6, 0]/|.|.
-    env_spring's stiffness is the environment stiffness (10,000 or 80,000 N/m in the paper);
-    the fingertip pad touches the cylinder through a near-rigid contact pair (solimp 0.9999),
-    so the measured contact stiffness is the spring's (docs/model.md). The carriage's two
-    slides (env_normal along n, env_axial along z) carry the prescribed surface motion (step,
-    constant velocity); the simulator drives them. env_base's pose (the placement) and all
-    values marked "config" are rewritten from hand_sim_node.sim_config at load.
+    The fingertip pad touches it through a stiff contact pair (constant impedance 0.9) whose
+    small static compliance the simulator subtracts from env_spring's, so that the measured
+    contact stiffness is environment.stiffness (10,000 or 80,000 N/m in the paper;
+    docs/model.md). The carriage's two slides (env_normal along n, env_axial along z) carry the
+    prescribed surface motion (step, constant velocity); the simulator drives them. env_base's
+    pose (the placement) and all values marked "config" are rewritten from
+    hand_sim_node.sim_config at load.
   -->
   <include file="finger.xml"/>
 
