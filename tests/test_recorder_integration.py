@@ -1,16 +1,19 @@
 """Recorder acceptance (issue 6, recording half), with the real ``recorder`` executable.
 
-A publisher process (this file run as a script, ``--publish``) publishes every topic of the
-graph (finger_bringup.recorder.GRAPH_TOPICS) at 1 kHz with header stamps k·1 ms and values
-that are a known function of (topic, k), and reports what it sent. The tests check that
+Publisher processes (this file run as a script, ``--publish``; split like the graph's
+publishing nodes) publish every topic of the graph (finger_bringup.recorder.GRAPH_TOPICS) at
+1 kHz with header stamps k·1 ms and values that are a known function of (topic, k), and
+report what they sent. The tests check that
 
 1. a 2 s recording opens with two independent readers (rosbags + typestore ROS2_JAZZY, and
    mcap + mcap_ros2's decoder) and every message decodes to the values published;
 2. per-topic counts in metadata.yaml, in the MCAP summary and the publisher's own counts
-   agree for a 10 s run at 1 kHz (12 topics: 120 000 messages);
+   agree for a 10 s run at 1 kHz (13 topics: 130 000 messages);
 3. after ``kill -9`` mid-run, ``python -m finger_bringup.bag recover`` yields a bag holding
    every message older than one chunk's duration before the kill;
-4. SIGINT and SIGTERM give a finalized bag; an existing output directory is refused.
+4. SIGINT and SIGTERM give a finalized bag; an existing output directory is refused;
+5. a latched (transient-local) sample published before the recorder started is recorded,
+   and a best-effort publisher is recorded too (the subscription adapts, as rosbag2's).
 
 Waits are conditions with deadlines, never sleeps; nothing asserts wall-clock time.
 """
@@ -129,6 +132,8 @@ def publisher_main(argv) -> int:
     parser.add_argument('--steps', type=int, default=0,
                         help=f'0: until SIGUSR1 (at most {_UNTIL_SIGNAL_STEPS})')
     parser.add_argument('--rate', type=float, default=1000.0)
+    parser.add_argument('--topics', default=','.join(GRAPH_TOPICS),
+                        help='comma-separated subset of the graph topics')
     args = parser.parse_args(argv)
 
     import rclpy
@@ -138,10 +143,10 @@ def publisher_main(argv) -> int:
     stop = {'flag': False}
     signal.signal(signal.SIGUSR1, lambda *_: stop.update(flag=True))
     rclpy.init()
-    node = rclpy.create_node('recorder_test_publisher')
+    node = rclpy.create_node(f'recorder_test_publisher_{os.getpid()}')
     qos = QoSProfile(depth=PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
     pubs = {}
-    for topic in GRAPH_TOPICS:
+    for topic in args.topics.split(','):
         pubs[topic] = node.create_publisher(type(build_message(topic, 0)), topic, qos)
     # Every message is built before publishing starts, so that publishing is cheap and on
     # time (the recorder, not this process, should get the CPU). They are published as
@@ -256,15 +261,58 @@ def start_recorder(env, bag: Path, log: Path, *params: str) -> Proc:
     return Proc(argv, env, log)
 
 
-def start_publisher(env, tmp_path: Path, steps: int) -> Proc:
-    return Proc([sys.executable, os.path.abspath(__file__), '--publish', '--steps', str(steps)],
-                env, tmp_path / 'publisher.log', stdin=True)
+# The test publishers are split like the graph's publishing nodes, one process each.
+PUBLISHER_GROUPS = [
+    ['/clock', '/joint_states', '/fingertip_wrench', '/tendon_states', '/environment_pose',
+     '/diagnostics'],                                                      # hand_sim_node
+    ['/fingertip_reference', '/fingertip_desired', '/joint_desired',
+     '/impedance_controller/adaptive_state', '/desired_wrench'],          # impedance_controller
+    ['/joint_reference', '/tendon_commands'],                             # ik + tendon ctrl
+]
 
 
-def done_report(pub: Proc, timeout: float) -> dict:
-    report = json.loads(pub.wait_line('done ', timeout)[5:])
-    assert report['acked'], 'publisher: the recorder did not acknowledge every message'
-    return report
+def publisher_groups() -> list[list[str]]:
+    groups = [[t for t in g if t in GRAPH_TOPICS] for g in PUBLISHER_GROUPS]
+    groups[-1] += [t for t in GRAPH_TOPICS if not any(t in g for g in groups)]
+    return [g for g in groups if g]
+
+
+class Publishers:
+    """The publisher processes; together they publish every topic of GRAPH_TOPICS."""
+
+    def __init__(self, env, tmp_path: Path, steps: int):
+        self.procs = [
+            Proc([sys.executable, os.path.abspath(__file__), '--publish', '--steps', str(steps),
+                  '--topics', ','.join(group)], env, tmp_path / f'publisher{i}.log', stdin=True)
+            for i, group in enumerate(publisher_groups())]
+
+    def wait_ready(self, timeout: float = 90) -> None:
+        for proc in self.procs:
+            proc.wait_line('ready', timeout)
+
+    def stop_publishing(self) -> None:
+        for proc in self.procs:
+            proc.p.send_signal(signal.SIGUSR1)
+
+    def report(self, timeout: float) -> dict:
+        """Merged 'done' reports: counts and steps per topic, all acknowledged."""
+        merged = {'counts': {}, 'steps': {}, 'late': 0, 'elapsed': 0.0}
+        for proc in self.procs:
+            r = json.loads(proc.wait_line('done ', timeout)[5:])
+            assert r['acked'], 'publisher: the recorder did not acknowledge every message'
+            merged['counts'].update(r['counts'])
+            merged['steps'].update({t: r['steps'] for t in r['counts']})
+            merged['late'] += r['late']
+            merged['elapsed'] = max(merged['elapsed'], r['elapsed'])
+        return merged
+
+    def finish(self, timeout: float = 30) -> None:
+        for proc in self.procs:
+            if proc.p.poll() is None:
+                try:
+                    proc.finish(timeout)
+                except AssertionError:
+                    pass
 
 
 def stop_recorder(rec: Proc, sig=signal.SIGINT, timeout: float = 60.0) -> None:
@@ -274,21 +322,18 @@ def stop_recorder(rec: Proc, sig=signal.SIGINT, timeout: float = 60.0) -> None:
 
 
 def run_recording(tmp_path, env, steps, sig=signal.SIGINT, params=()):
-    """Record ``steps`` published steps, stop the recorder with ``sig``; the publisher's report."""
+    """Record ``steps`` published steps, stop the recorder with ``sig``; the publishers' report."""
     bag = tmp_path / 'bag'
     rec = start_recorder(env, bag, tmp_path / 'recorder.log', *params)
-    pub = start_publisher(env, tmp_path, steps)
+    pubs = Publishers(env, tmp_path, steps)
     try:
-        pub.wait_line('ready', 60)
-        report = done_report(pub, 60 + steps / 200)
+        pubs.wait_ready()
+        report = pubs.report(60 + steps / 200)
         stop_recorder(rec, sig)
     finally:
-        for proc in (pub, rec):
-            if proc.p.poll() is None:
-                try:
-                    proc.finish(10) if proc is pub else os.killpg(proc.p.pid, signal.SIGKILL)
-                except (AssertionError, ProcessLookupError):
-                    pass
+        pubs.finish()
+        if rec.p.poll() is None:
+            os.killpg(rec.p.pid, signal.SIGKILL)
     return bag, report
 
 
@@ -392,7 +437,8 @@ def test_counts_agree_for_10_s_at_1_khz(tmp_path, graph_env):
         {t: list(range(steps)) for t in GRAPH_TOPICS}
     print(f'\n10 s at 1 kHz, {len(GRAPH_TOPICS)} topics: '
           f'{sum(published.values())} messages, bag {bag_size(bag)} bytes, publisher '
-          f'{report["elapsed"]:.2f} s ({report["late"]} steps >1 ms late); {tail_line(tmp_path / "recorder.log", "finalized")}')
+          f'{report["elapsed"]:.2f} s ({report["late"]} steps >1 ms late in '
+          f'{len(publisher_groups())} processes); {tail_line(tmp_path / "recorder.log", "finalized")}')
 
 
 def read_mcap_summary_only(bag: Path):
@@ -422,7 +468,7 @@ def test_signal_finalizes_the_bag(tmp_path, graph_env, sig):
     out = subprocess.run([sys.executable, '-m', 'finger_bringup.bag', 'info', str(bag)],
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
-    assert 'Messages:          3600' in out.stdout
+    assert f'Messages:          {300 * len(GRAPH_TOPICS)}' in out.stdout
 
 
 def test_existing_output_is_refused(tmp_path, graph_env):
@@ -478,16 +524,16 @@ def test_sigkill_then_recover_keeps_every_completed_chunk(tmp_path, graph_env):
     bag = tmp_path / 'bag'
     # chunk_interval 0: chunks end by size only, so the kill really loses the partial chunk.
     rec = start_recorder(env, bag, tmp_path / 'recorder.log', 'chunk_interval:=0.0')
-    pub = start_publisher(env, tmp_path, 0)
+    pubs = Publishers(env, tmp_path, 0)
     watcher = StatusWatcher(domain)
     try:
-        pub.wait_line('ready', 60)
+        pubs.wait_ready()
         # Mid-run: at least three chunks are complete.
         watcher.wait(lambda s: int(s['chunks']) >= 3, 120, '3 chunks written')
         # Stop publishing to know exactly what was sent; wait until the recorder has it all
         # in memory (its partial chunk), then kill it.
-        pub.p.send_signal(signal.SIGUSR1)
-        report = done_report(pub, 60)
+        pubs.stop_publishing()
+        report = pubs.report(60)
         total = sum(report['counts'].values())
         status = watcher.wait(lambda s: int(s['messages']) == total, 60,
                               f'recorder has taken all {total} messages')
@@ -495,7 +541,7 @@ def test_sigkill_then_recover_keeps_every_completed_chunk(tmp_path, graph_env):
         assert rec.p.wait(30) == -signal.SIGKILL
     finally:
         watcher.close()
-        pub.finish(30)
+        pubs.finish()
         if rec.p.poll() is None:
             os.killpg(rec.p.pid, signal.SIGKILL)
     durable = int(status['durable_messages'])
@@ -513,7 +559,6 @@ def test_sigkill_then_recover_keeps_every_completed_chunk(tmp_path, graph_env):
     assert summary is not None and len(summary.chunk_indexes) >= 3
     chunk_span = max(ci.message_end_time - ci.message_start_time
                      for ci in summary.chunk_indexes) + STEP_NS
-    kill_time = (report['steps'] - 1) * STEP_NS  # the last stamp published before the kill
     recovered = check_values([(t, log, msg) for t, log, _, msg in mcap_messages])
     rosbags_messages, conn_counts = read_rosbags(bag)
     assert len(rosbags_messages) == len(mcap_messages) == sum(conn_counts.values())
@@ -521,13 +566,15 @@ def test_sigkill_then_recover_keeps_every_completed_chunk(tmp_path, graph_env):
     for topic in GRAPH_TOPICS:
         ks = sorted(recovered.get(topic, ()))
         assert ks == list(range(len(ks))), f'{topic}: recovered steps are not a prefix'
-        older = [k for k in range(report['steps']) if k * STEP_NS <= kill_time - chunk_span]
+        kill_time = (report['steps'][topic] - 1) * STEP_NS  # its last stamp before the kill
+        older = [k for k in range(report['steps'][topic])
+                 if k * STEP_NS <= kill_time - chunk_span]
         assert set(older) <= set(ks), \
             f'{topic}: lost a message older than one chunk ({chunk_span} ns) before the kill'
     # Everything the recorder had in completed chunks before the kill survived.
     assert len(mcap_messages) >= durable
     assert len(mcap_messages) <= total
-    print(f'\nSIGKILL after {report["steps"]} steps: {total} published, {durable} in completed '
+    print(f'\nSIGKILL after {max(report["steps"].values())} steps: {total} published, {durable} in completed '
           f'chunks at the last status, {len(mcap_messages)} recovered, chunk span '
           f'{chunk_span / 1e6:.0f} ms')
 
@@ -536,3 +583,45 @@ if __name__ == '__main__':
     if len(sys.argv) > 1 and sys.argv[1] == '--publish':
         sys.exit(publisher_main(sys.argv[2:]))
     sys.exit('usage: test_recorder_integration.py --publish [--steps N] [--rate HZ]')
+
+
+def test_latched_and_best_effort_publishers_are_recorded(tmp_path, graph_env):
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    domain, env = graph_env
+    from rosgraph import ros_context
+    latched_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    best_effort_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    bag = tmp_path / 'bag'
+    with ros_context(domain) as ctx:
+        node = rclpy.create_node('latched_publisher', context=ctx)
+        desired = node.create_publisher(WrenchStamped, '/desired_wrench', latched_qos)
+        noisy = node.create_publisher(WrenchStamped, '/fingertip_wrench', best_effort_qos)
+        desired.publish(build_message('/desired_wrench', 7))  # before the recorder exists
+        rec = start_recorder(env, bag, tmp_path / 'recorder.log', 'chunk_interval:=0.0',
+                             "topics:=['/desired_wrench:geometry_msgs/msg/WrenchStamped',"
+                             "'/fingertip_wrench:geometry_msgs/msg/WrenchStamped']")
+        watcher = StatusWatcher(domain)
+        try:
+            watcher.wait(lambda s: s.get('count /desired_wrench') == '1', 60,
+                         'the latched sample recorded')
+            k = 0
+
+            def best_effort_recorded(status):
+                nonlocal k
+                noisy.publish(build_message('/fingertip_wrench', k))
+                k += 1
+                return int(status.get('count /fingertip_wrench', 0)) >= 20
+
+            watcher.wait(best_effort_recorded, 60, 'best-effort messages recorded')
+        finally:
+            watcher.close()
+            node.destroy_node()
+        stop_recorder(rec)
+    messages, counts = read_rosbags(bag)
+    assert counts['/desired_wrench'] == 1
+    check_values([(t, ts, m) for t, ts, m in messages])
+    log = (tmp_path / 'recorder.log').read_text()
+    assert 'transient-local; subscription adapted' in log and 'best-effort' in log, log

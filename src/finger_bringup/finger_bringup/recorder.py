@@ -31,7 +31,6 @@ import signal
 import sys
 import threading
 import time
-from contextlib import ExitStack
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -48,7 +47,9 @@ from finger_bringup.bag import (DEFAULT_CHUNK_SIZE, INFINITE_NS, BagExistsError,
 from finger_core.errors import ConfigError
 
 #: Every topic of the graph and its type: the recorder's default ``topics``. The graph
-#: runner imports this; names and types are fixed by the nodes that publish them.
+#: runner imports this; names and types are fixed by the nodes that publish them (README,
+#: "Topics"). Left out: /ik_solver/status and /hand_sim_node/missed_periods (no stamp: they
+#: would be logged at wall-clock time among sim-time stamps) and the /loop_ready handshake.
 GRAPH_TOPICS: dict[str, str] = {
     '/clock': 'rosgraph_msgs/msg/Clock',
     '/joint_states': 'sensor_msgs/msg/JointState',
@@ -58,6 +59,7 @@ GRAPH_TOPICS: dict[str, str] = {
     '/tendon_commands': 'sensor_msgs/msg/JointState',
     '/fingertip_reference': 'geometry_msgs/msg/PointStamped',
     '/fingertip_desired': 'geometry_msgs/msg/PointStamped',
+    '/joint_desired': 'sensor_msgs/msg/JointState',
     '/joint_reference': 'sensor_msgs/msg/JointState',
     '/impedance_controller/adaptive_state': 'sensor_msgs/msg/JointState',
     '/desired_wrench': 'geometry_msgs/msg/WrenchStamped',
@@ -172,16 +174,20 @@ class Recorder(Node):
         self._topics = list(topics.items())
         self._channels: list[int | None] = [None] * len(self._topics)
         self._max_delay_ns = 0  # longest a message waited in the queue before being taken
+        self._classes = [classes[name] for name, _ in self._topics]
+        self._callbacks = [self._make_callback(slot) for slot in range(len(self._topics))]
+        self._qos_decided = [False] * len(self._topics)
         self._subs = []
         self._closed = False
         try:
             for slot, (name, _) in enumerate(self._topics):
                 self._subs.append(self.create_subscription(
-                    classes[name], name, self._make_callback(slot), self._qos, raw=True))
+                    self._classes[slot], name, self._callbacks[slot], self._qos, raw=True))
             self._status_pub = self.create_publisher(DiagnosticStatus, '~/status', 10)
         except BaseException:
             self._bag.close()
             raise
+        self._entries = [(sub.handle, sub.msg_type, sub.callback) for sub in self._subs]
         self._last_status = 0.0
         self._last_chunks = 0
         self._wakeups = 0
@@ -237,42 +243,84 @@ class Recorder(Node):
             executor = SingleThreadedExecutor(context=self.context)
             executor.add_node(self)
         wait_set = _rclpy.WaitSet(len(self._subs), 0, 0, 0, 0, 0, self.context.handle)
-        with ExitStack() as stack:
+        next_housekeeping = 0.0
+        while not self._stop_event.is_set() and self.context.ok():
+            wait_set.clear_entities()
             for sub in self._subs:
-                stack.enter_context(sub.handle)
-            entries = [(sub.handle, sub.msg_type, sub.callback) for sub in self._subs]
-            next_housekeeping = 0.0
-            while not self._stop_event.is_set() and self.context.ok():
-                wait_set.clear_entities()
-                for sub in self._subs:
-                    wait_set.add_subscription(sub.handle)
-                wait_set.wait(_WAIT_TIMEOUT_NS)
-                self._wakeups += 1
-                time.sleep(_BATCH_DELAY)  # let the rest of this step's messages arrive
-                first = True
-                for handle, msg_type, callback in entries:
-                    while (taken := handle.take_message(msg_type, True)) is not None:
-                        if first:  # queueing delay, sampled once per wake-up
-                            first = False
-                            delay = time.time_ns() - (taken[1].get('received_timestamp') or 0)
-                            if self._max_delay_ns < delay < 10**11:
-                                self._max_delay_ns = delay
-                        callback(*taken)
-                now = time.monotonic()
-                if now >= next_housekeeping:
-                    next_housekeeping = now + _HOUSEKEEPING_PERIOD
-                    executor.spin_once(timeout_sec=0)
-                    self._bag.poll()
-                    self._maybe_publish_status(now)
+                wait_set.add_subscription(sub.handle)
+            wait_set.wait(_WAIT_TIMEOUT_NS)
+            self._wakeups += 1
+            time.sleep(_BATCH_DELAY)  # let the rest of this step's messages arrive
+            first = True
+            for handle, msg_type, callback in self._entries:
+                while (taken := handle.take_message(msg_type, True)) is not None:
+                    if first:  # queueing delay, sampled once per wake-up
+                        first = False
+                        delay = time.time_ns() - (taken[1].get('received_timestamp') or 0)
+                        if self._max_delay_ns < delay < 10**11:
+                            self._max_delay_ns = delay
+                    callback(*taken)
+            now = time.monotonic()
+            if now >= next_housekeeping:
+                next_housekeeping = now + _HOUSEKEEPING_PERIOD
+                self._adapt_qos()
+                executor.spin_once(timeout_sec=0)
+                self._bag.poll()
+                self._maybe_publish_status(now)
+
+    def _adapt_qos(self) -> None:
+        """Match what the publishers offer, once per topic, as rosbag2 does.
+
+        When a topic's publishers appear and nothing was recorded on it yet: if all of them
+        are transient-local (e.g. a latched ``/desired_wrench``), subscribe transient-local
+        too, so that a sample published before the recorder matched is still recorded; if
+        any is best-effort, subscribe best-effort (a reliable subscription would not match
+        it). Otherwise the subscription stays reliable and volatile.
+        """
+        for slot, (name, _) in enumerate(self._topics):
+            if self._qos_decided[slot]:
+                continue
+            try:
+                offered = [info.qos_profile for info in self.get_publishers_info_by_topic(name)]
+            except Exception:  # noqa: BLE001 - graph query failing must not stop recording
+                continue
+            if not offered:
+                continue
+            self._qos_decided[slot] = True
+            best_effort = any(p.reliability == ReliabilityPolicy.BEST_EFFORT for p in offered)
+            latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
+            if not best_effort and not latched:
+                continue
+            self._take_all(slot)
+            if self._channels[slot] is not None:  # data already flows: keep what works
+                continue
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST, depth=self._qos.depth,
+                reliability=(ReliabilityPolicy.BEST_EFFORT if best_effort
+                             else ReliabilityPolicy.RELIABLE),
+                durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
+                            else DurabilityPolicy.VOLATILE))
+            self.destroy_subscription(self._subs[slot])
+            sub = self.create_subscription(self._classes[slot], name, self._callbacks[slot], qos,
+                                           raw=True)
+            self._subs[slot] = sub
+            self._entries[slot] = (sub.handle, sub.msg_type, sub.callback)
+            self.get_logger().info(
+                f'{name}: publishers offer {"best-effort" if best_effort else "reliable"}, '
+                f'{"transient-local" if latched else "volatile"}; subscription adapted'
+                + (' (messages may be lost)' if best_effort else ''))
+
+    def _take_all(self, slot: int) -> int:
+        handle, msg_type, callback = self._entries[slot]
+        n = 0
+        with handle:
+            while (taken := handle.take_message(msg_type, True)) is not None:
+                callback(*taken)
+                n += 1
+        return n
 
     def _drain(self) -> int:
-        n = 0
-        for sub in self._subs:
-            with sub.handle:
-                while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
-                    sub.callback(*taken)
-                    n += 1
-        return n
+        return sum(self._take_all(slot) for slot in range(len(self._entries)))
 
     # -- status ------------------------------------------------------------------------
     def _maybe_publish_status(self, now: float) -> None:
@@ -318,7 +366,14 @@ class Recorder(Node):
         for slot, channel in enumerate(self._channels):
             if channel is None:  # never published: listed with 0 messages
                 self._open_channel(slot)
-        metadata = self._bag.close()
+        try:
+            metadata = self._bag.close()
+        except Exception as exc:  # noqa: BLE001 - e.g. disk full: say how to get the data back
+            self.get_logger().error(
+                f'could not finalize bag {self._bag.path}: {exc}; the completed chunks are on '
+                f'disk: python -m finger_bringup.bag recover {self._bag.path}')
+            self._bag.abort()
+            raise
         self._publish_status('finalized')
         counts = ', '.join(f'{t["topic_metadata"]["name"]} {t["message_count"]}'
                            for t in metadata['topics_with_message_count'])
