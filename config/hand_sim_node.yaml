@@ -7,11 +7,9 @@ hand_sim_node:
     duration: 0.0           # sim seconds, 0 = run until stopped
     expected_state_subscribers: 1
     physics:
-      control_dt: 0.001
-      substeps: 5
+      control_dt: 0.001     # s; the physics takes `substeps` MuJoCo steps per period
     tendons:
-      stiffness: 100000.0   # N/m per tendon
-      pretension: 40.0      # N
+      stiffness: 100000.0   # N/m per tendon (1 mm braided Dyneema, 0.30 m: docs/model.md)
     environment:
       stiffness: 10000.0    # N/m (paper: 10,000 and 80,000)
       friction: 0.28

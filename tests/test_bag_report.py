@@ -1,9 +1,9 @@
 """A graph run recorded to a bag gives the same time series and metrics as the embedded run
 of the same scenario (issue 6: reports from recordings)."""
+import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from rosgraph import ros_env, unique_domain_id
@@ -28,10 +28,5 @@ def test_report_from_bag_equals_embedded(scenario, duration, tmp_path):
     assert from_bag.n == embedded.n == int(round(duration * 1000)) + 1
     assert from_bag.equal_bits(embedded)
     mb, me = compute_metrics(sc, from_bag), compute_metrics(sc, embedded)
-    assert mb.keys() == me.keys()
-    for k in mb:
-        if isinstance(mb[k], (int, float)) and mb[k] is not None:
-            assert mb[k] == pytest.approx(me[k], abs=1e-9), k
-        else:
-            assert np.allclose(np.asarray(mb[k], dtype=float), np.asarray(me[k], dtype=float), atol=1e-9,
-                               equal_nan=True) or mb[k] == me[k], k
+    assert json.dumps(mb, sort_keys=True, default=float) == json.dumps(me, sort_keys=True, default=float)
+    assert mb['first_contact_time'] is not None

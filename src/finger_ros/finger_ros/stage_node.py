@@ -112,6 +112,16 @@ class StageNode(Node):
                 self.warn_throttled('compute', f'core refused the input at {ns} ns: {exc}; holding')
                 self.hold(ns)
 
+    def close(self):
+        """Let reliable subscribers receive what was published before the process ends."""
+        from rclpy.duration import Duration
+        for pub in list(self.publishers):
+            try:
+                pub.wait_for_all_acked(Duration(seconds=1.0))
+            except Exception:  # context already shut down
+                break
+        self.get_logger().info(f'closing: {self.processed} steps computed, {self.rejected} inputs rejected')
+
     def compute(self, ns: int, inputs: dict[str, Any]) -> None:  # pragma: no cover - abstract
         raise NotImplementedError
 

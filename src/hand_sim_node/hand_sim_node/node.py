@@ -23,6 +23,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -154,7 +155,7 @@ class HandSimNode(Node):
         self.published += 1
         if s.slack.any() or s.overtension.any():
             self._diagnose(s)
-        if self._end_step is not None and s.k >= self._end_step:
+        if self._end_step is not None and s.k >= self._end_step and self._mode == 'realtime':
             self._finish(0, f'scenario finished at t = {s.t:.3f} s')
 
     def _diagnose(self, s):
@@ -200,6 +201,10 @@ class HandSimNode(Node):
             elif need in self._pending:
                 cmd = self._pending.pop(need)
             else:
+                return
+            if self._end_step is not None and k >= self._end_step:
+                # the loop has answered the last state: every topic has its last message
+                self._finish(0, f'scenario finished at t = {self.sim.state().t:.3f} s')
                 return
             if not self._step_with(cmd):
                 return
@@ -286,6 +291,13 @@ class HandSimNode(Node):
             self._publish_state()
 
     def close(self):
+        # reliable delivery of the last messages before the process goes away
+        for pub in (self._pub_clock, self._pub_joints, self._pub_wrench, self._pub_tendons,
+                    self._pub_env, self._pub_diag):
+            try:
+                pub.wait_for_all_acked(Duration(seconds=2.0))
+            except Exception:  # context already shut down (SIGINT): nothing more to deliver
+                break
         self.get_logger().info(f'closing: {self.published} states, {self.missed_periods} missed periods')
 
 
