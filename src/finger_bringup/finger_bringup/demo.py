@@ -1,0 +1,78 @@
+"""``make demo``: the paper's scenarios through the graph of separate node processes in
+lockstep, each recorded to a rosbag2 MCAP bag, with the same report as the embedded runner.
+
+1. every scenario of ``config/scenarios`` runs as a graph (one process per node, the
+   recorder on) with the default force law; its metrics and plots are built from the bag;
+2. the same scenario runs in the embedded runner; the demo checks that both time series are
+   bit-identical and says so;
+3. the embedded report compares every controller variant on every scenario.
+
+Output under ``runs/demo/`` (git-ignored): ``bags/<scenario>/``, ``graph/<scenario>/`` and
+``report/report.md``; the summary is printed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+
+from finger_core.errors import ConfigError
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--out', default=os.path.join('runs', 'demo'))
+    ap.add_argument('--scenarios', nargs='*', default=None)
+    ap.add_argument('--skip-report', action='store_true', help='graph runs only')
+    ns = ap.parse_args(argv)
+    from .bag_series import timeseries_from_bag
+    from .embedded import run_embedded, write_run
+    from .graph import run_graph
+    from .report import compute_metrics, run_report
+    from .scenario import list_scenarios, load_scenario
+
+    names = ns.scenarios or list_scenarios()
+    os.makedirs(ns.out, exist_ok=True)
+    summary = {}
+    failed = []
+    for name in names:
+        try:
+            scenario = load_scenario(name)
+        except ConfigError as exc:
+            print(f'[demo] invalid scenario: {exc}', file=sys.stderr)
+            return 2
+        bag = os.path.join(ns.out, 'bags', name)
+        if os.path.exists(bag):
+            import shutil
+            shutil.rmtree(bag)
+        print(f'[demo] {name}: graph in lockstep, recording {bag}', flush=True)
+        code = run_graph(scenario, tempfile.mkdtemp(prefix=f'demo_{name}_'), record=bag,
+                         log=lambda m: print(m, flush=True))
+        if code != 0:
+            failed.append(name)
+            continue
+        ts = timeseries_from_bag(bag, scenario)
+        metrics = write_run(scenario, ts, os.path.join(ns.out, 'graph', name))
+        same = ts.equal_bits(run_embedded(scenario))
+        summary[name] = {'graph_equals_embedded': same, 'steps': ts.n, **metrics}
+        print(f'[demo] {name}: {json.dumps(metrics, default=float)}; graph == embedded: {same}',
+              flush=True)
+        if not same:
+            failed.append(name)
+    with open(os.path.join(ns.out, 'graph_summary.json'), 'w', encoding='utf-8') as fh:
+        json.dump(summary, fh, indent=2, sort_keys=True, default=float)
+    if not ns.skip_report:
+        print('[demo] embedded report: every controller variant on every scenario', flush=True)
+        run_report(os.path.join(ns.out, 'report'), names, progress=False)
+        print(f'[demo] report: {os.path.join(ns.out, "report", "report.md")}')
+    if failed:
+        print(f'[demo] FAILED: {failed}', file=sys.stderr)
+        return 1
+    print(f'[demo] done: {len(summary)} scenarios through the graph, each bit-identical to the embedded run')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
