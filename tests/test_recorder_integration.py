@@ -180,9 +180,10 @@ def publisher_main(argv) -> int:
         k += 1
         if k % 100 == 0:
             print(f'progress {k}', flush=True)
+    elapsed = time.perf_counter() - start
     acked = all(p.wait_for_all_acked(Duration(seconds=30)) for p in pubs.values())
     print('done ' + json.dumps({'steps': k, 'counts': counts, 'acked': acked, 'late': late,
-                                'elapsed': time.perf_counter() - start}), flush=True)
+                                'elapsed': elapsed}), flush=True)
     # Stay until told to go, so that the recorder never sees the publishers disappear early.
     sys.stdin.read()
     node.destroy_node()
@@ -438,7 +439,8 @@ def test_counts_agree_for_10_s_at_1_khz(tmp_path, graph_env):
     print(f'\n10 s at 1 kHz, {len(GRAPH_TOPICS)} topics: '
           f'{sum(published.values())} messages, bag {bag_size(bag)} bytes, publisher '
           f'{report["elapsed"]:.2f} s ({report["late"]} steps >1 ms late in '
-          f'{len(publisher_groups())} processes); {tail_line(tmp_path / "recorder.log", "finalized")}')
+          f'{len(publisher_groups())} processes); '
+          f'{tail_line(tmp_path / "recorder.log", "finalized")}')
 
 
 def read_mcap_summary_only(bag: Path):
@@ -574,7 +576,8 @@ def test_sigkill_then_recover_keeps_every_completed_chunk(tmp_path, graph_env):
     # Everything the recorder had in completed chunks before the kill survived.
     assert len(mcap_messages) >= durable
     assert len(mcap_messages) <= total
-    print(f'\nSIGKILL after {max(report["steps"].values())} steps: {total} published, {durable} in completed '
+    print(f'\nSIGKILL after {max(report["steps"].values())} steps: {total} published, '
+          f'{durable} in completed '
           f'chunks at the last status, {len(mcap_messages)} recovered, chunk span '
           f'{chunk_span / 1e6:.0f} ms')
 

@@ -205,7 +205,8 @@ class Recorder(Node):
             channel = channels[slot]
             if channel is None:
                 channel = self._open_channel(slot)
-            write(channel, data, sequence=info.get('publication_sequence_number') if info else None)
+            seq = info.get('publication_sequence_number') if info else None
+            write(channel, data, sequence=seq)
 
         return on_message
 

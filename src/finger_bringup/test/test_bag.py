@@ -8,7 +8,6 @@ and on a writer process killed with SIGKILL.
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
 import sys
