@@ -6,14 +6,15 @@
 
 Subscriptions are ``raw=True``: the CDR bytes DDS delivered go into the bag unchanged
 (:class:`finger_bringup.bag.BagWriter`), stamped with the message's own header stamp.
-QoS is reliable, keep-last ``qos_depth`` (default 1000 = one second at 1 kHz), volatile.
+QoS is reliable, keep-last ``qos_depth`` (default 1000 = one second at 1 kHz), volatile;
+adapted once per topic to transient-local / best-effort publishers as rosbag2 does.
 
-To keep up with ~12 topics at 1 kHz on a shared 2-core machine the node does not hand each
-message to the executor (about 75 µs of executor overhead per message measured here);
-:meth:`Recorder.spin` waits on one reused wait set holding the subscriptions and takes
-every ready message directly (as rclpy's ``wait_for_message`` does), about 20 µs per
-message including the write. The executor still runs ten times a second for the node's
-services (parameters).
+To keep up with the whole graph (13 topics at 1 kHz) on a shared 2-core machine the node
+does not hand each message to the executor (75-100 µs of executor overhead per message
+measured here); :meth:`Recorder.spin` waits on one reused wait set holding the
+subscriptions and takes every queued message directly (as rclpy's ``wait_for_message``
+does): 25-30 µs per message including the write, a quarter to a third of one core. The
+executor still runs ten times a second for the node's services (parameters).
 
 SIGINT and SIGTERM stop the loop; the node then takes what is still queued, finalizes the
 bag (last chunk, MCAP summary, ``metadata.yaml``) and exits 0. After a SIGKILL run
@@ -21,8 +22,9 @@ bag (last chunk, MCAP summary, ``metadata.yaml``) and exits 0. After a SIGKILL r
 
 Progress is published on ``~/status`` (diagnostic_msgs/DiagnosticStatus) after every
 completed chunk and at least once a second: messages written, how many of them are in
-completed chunks (``durable_messages``: what a crash now would keep), chunks, bytes and the
-per-topic counts (``count /topic``).
+completed chunks (``durable_messages``: what a crash now would keep), chunks, bytes,
+wake-ups, CPU seconds, the longest queueing delay and the per-topic counts (``count /topic``).
+See docs/recording.md.
 """
 from __future__ import annotations
 
