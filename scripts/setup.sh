@@ -27,6 +27,17 @@ hash_of() { # hash of file contents (paths relative to $top), sorted
     | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)
 }
 
+pip_install() { # pip install "$@" quietly; on failure show pip's output and stop
+  local log; log="$(mktemp)"
+  if ! "$venv/bin/python" -m pip install --disable-pip-version-check -q "$@" >"$log" 2>&1; then
+    # (this machine's pip configuration warns about local index folders it does not have)
+    grep -v '^WARNING: Location' "$log" >&2 || true
+    rm -f "$log"; echo "[setup] pip install $* failed" >&2; exit 1
+  fi
+  grep -v '^WARNING: Location' "$log" || true
+  rm -f "$log"
+}
+
 # 1. virtual environment + pinned requirements
 req_hash="$(hash_of requirements.txt) $($python --version 2>&1)"
 if [ ! -x "$venv/bin/python" ]; then
@@ -36,8 +47,9 @@ fi
 touch "$venv/COLCON_IGNORE"
 if [ "$(cat "$venv/.requirements.hash" 2>/dev/null || true)" != "$req_hash" ]; then
   echo "[setup] installing pinned requirements into $venv"
-  "$venv/bin/python" -m pip install --disable-pip-version-check -q --upgrade pip
-  "$venv/bin/python" -m pip install --disable-pip-version-check -q -r "$req_file"
+  pip_install --upgrade pip
+  pip_install -r "$req_file"
+  "$venv/bin/python" -m pip check >/dev/null || { echo "[setup] pip check failed" >&2; "$venv/bin/python" -m pip check; exit 1; }
   echo "$req_hash" > "$venv/.requirements.hash"
 else
   echo "[setup] requirements unchanged (hash ${req_hash%% *}): nothing to install"
