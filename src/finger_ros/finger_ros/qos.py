@@ -1,7 +1,8 @@
 """QoS profiles of the graph's topics, chosen per topic (see README "Topics").
 
-* ``STATE_QOS`` / ``COMMAND_QOS``: reliable, keep-last 100, volatile. In lockstep a lost
-  message would stall the loop, so the loop topics are reliable; depth 100 absorbs bursts.
+* ``STATE_QOS`` / ``COMMAND_QOS``: reliable, keep-last 1000, volatile. In lockstep a lost
+  message would stall the loop, so the loop topics are reliable; depth 1000 (1 s at 1 kHz) lets
+  the recorder be descheduled for a while without losing anything (depth 100 lost messages).
   In realtime mode nodes use only the newest sample; an overflow drops the oldest.
 * ``CLOCK_QOS``: reliable keep-last 10 on the publisher side; rclpy's TimeSource subscribes
   best-effort depth 1, which is compatible.
@@ -9,7 +10,7 @@
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
 COMMAND_QOS = STATE_QOS
