@@ -4,7 +4,7 @@
   message would stall the loop, so the loop topics are reliable; depth 1000 (1 s at 1 kHz) lets
   the recorder be descheduled for a while without losing anything (depth 100 lost messages).
   In realtime mode nodes use only the newest sample; an overflow drops the oldest.
-* ``CLOCK_QOS``: reliable keep-last 10 on the publisher side; rclpy's TimeSource subscribes
+* ``CLOCK_QOS``: reliable keep-last 1000 on the publisher side (recorded like the rest); rclpy's TimeSource subscribes
   best-effort depth 1, which is compatible.
 * ``LATCHED_QOS``: transient-local depth 1, for slow-changing values (desired wrench).
 """
@@ -14,7 +14,7 @@ STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
 COMMAND_QOS = STATE_QOS
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
