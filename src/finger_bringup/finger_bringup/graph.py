@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 from finger_core.errors import ConfigError
 
-from .graph_spec import GRAPH, RECORDER, NodeSpec
+from .graph_spec import GRAPH, RECORDER, NodeSpec, startup_parameters
 from .scenario import Scenario, load_scenario
 
 
@@ -85,11 +85,9 @@ class GraphRunner:
         argv = [executable_path(spec), '--ros-args', '-r', f'__node:={spec.name}']
         if params_file:
             argv += ['--params-file', params_file]
-        if spec.name == 'hand_sim_node':
-            # lockstep starts once every subscriber of /joint_states is matched:
-            # impedance_controller and tendon_controller, plus the recorder
-            argv += ['-p', f'expected_state_subscribers:={2 + (1 if self.record else 0)}',
-                     '-p', 'wait_for_nodes:=[' + ','.join(s.name for s in GRAPH[1:]) + ']']
+        for name, value in startup_parameters(bool(self.record)).get(spec.name, {}).items():
+            value = '[' + ','.join(value) + ']' if isinstance(value, list) else value
+            argv += ['-p', f'{name}:={value}']
         for p in self.extra_params.get(spec.name, []):
             argv += ['-p', p]
         return argv

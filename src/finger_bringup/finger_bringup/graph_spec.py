@@ -28,6 +28,15 @@ RECORDER = NodeSpec('recorder', 'finger_bringup', 'recorder')
 SCENARIO_KEYS = ('name', 'description', 'duration', 'lockstep_delay', 'paper', 'metrics')
 
 
+def startup_parameters(record: bool) -> dict[str, dict]:
+    """Parameters the graph adds to each node's scenario parameters (runner and launch file):
+    the simulator starts lockstep once every subscriber of /joint_states is matched
+    (impedance_controller, tendon_controller and the recorder) and every controller announced
+    on /loop_ready that its loop topics are matched."""
+    return {'hand_sim_node': {'expected_state_subscribers': 2 + (1 if record else 0),
+                              'wait_for_nodes': [s.name for s in GRAPH[1:]]}}
+
+
 def project_root() -> str:
     """The repository root: $TENDON_FINGER_ROOT (set by env.sh) or found from this file."""
     root = os.environ.get('TENDON_FINGER_ROOT')

@@ -13,15 +13,17 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from finger_bringup.graph_spec import GRAPH, RECORDER
+from finger_bringup.graph_spec import GRAPH, RECORDER, startup_parameters
 from finger_bringup.scenario import load_scenario
 
 
 def nodes_for(scenario_name: str, record: str = '', params_dir: str | None = None):
     scenario = load_scenario(scenario_name)
     files = scenario.write_params_files(params_dir or tempfile.mkdtemp(prefix='finger_graph_'))
+    extra = startup_parameters(bool(record))
     actions = [Node(package=spec.package, executable=spec.executable, name=spec.name,
-                    parameters=[files[spec.name]], output='screen')
+                    parameters=[files[spec.name]] + ([extra[spec.name]] if spec.name in extra else []),
+                    output='screen')
                for spec in GRAPH]
     if record:
         actions.append(Node(package=RECORDER.package, executable=RECORDER.executable,

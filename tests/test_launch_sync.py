@@ -1,0 +1,73 @@
+"""launch/finger_graph.launch.py (for full ROS 2 installs) starts the same nodes, from the
+same packages and executables, with the same parameters as the graph runner. launch and
+launch_ros are not installable here, so the test runs the launch file against recording
+stand-ins of the few classes it uses."""
+import importlib.util
+import os
+import sys
+import types
+
+import yaml
+
+from finger_bringup.graph import GraphRunner
+from finger_bringup.graph_spec import GRAPH, RECORDER
+from finger_bringup.scenario import load_scenario
+
+LAUNCH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                      'src', 'finger_bringup', 'launch', 'finger_graph.launch.py')
+
+
+class _Recorded:
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+def _stub_launch(monkeypatch):
+    launch = types.ModuleType('launch')
+    launch.LaunchDescription = _Recorded
+    actions = types.ModuleType('launch.actions')
+    actions.DeclareLaunchArgument = _Recorded
+    actions.OpaqueFunction = _Recorded
+    subst = types.ModuleType('launch.substitutions')
+    subst.LaunchConfiguration = _Recorded
+    launch_ros = types.ModuleType('launch_ros')
+    ros_actions = types.ModuleType('launch_ros.actions')
+    ros_actions.Node = _Recorded
+    for name, mod in {'launch': launch, 'launch.actions': actions, 'launch.substitutions': subst,
+                      'launch_ros': launch_ros, 'launch_ros.actions': ros_actions}.items():
+        monkeypatch.setitem(sys.modules, name, mod)
+
+
+def _load(monkeypatch):
+    _stub_launch(monkeypatch)
+    spec = importlib.util.spec_from_file_location('finger_graph_launch', LAUNCH)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_launch_description_declares_scenario_and_record(monkeypatch):
+    ld = _load(monkeypatch).generate_launch_description()
+    declared = [a.args[0] for a in ld.args[0] if a.args and isinstance(a.args[0], str)]
+    assert declared == ['scenario', 'record']
+
+
+def test_launch_nodes_match_the_graph_runner(monkeypatch, tmp_path):
+    mod = _load(monkeypatch)
+    nodes = mod.nodes_for('contact_10k', record=str(tmp_path / 'bag'), params_dir=str(tmp_path))
+    got = [(n.kwargs['package'], n.kwargs['executable'], n.kwargs['name']) for n in nodes]
+    want = [(s.package, s.executable, s.name) for s in GRAPH] + \
+           [(RECORDER.package, RECORDER.executable, RECORDER.name)]
+    assert got == want
+    scenario = load_scenario('contact_10k')
+    runner = GraphRunner(scenario, str(tmp_path / 'run'), record=str(tmp_path / 'bag'))
+    for node, spec in zip(nodes, GRAPH):
+        params_file, *extra = node.kwargs['parameters']
+        with open(params_file) as fh:
+            assert yaml.safe_load(fh) == yaml.safe_load(scenario.params_file_text(spec.name))
+        # what the runner adds on the command line, the launch file adds as a dict
+        argv = runner._argv(spec, params_file)
+        cli = dict(a.split(':=', 1) for a in argv[argv.index('--params-file') + 2:][1::2])
+        want = {k: ('[' + ','.join(v) + ']' if isinstance(v, list) else str(v))
+                for k, v in (extra[0] if extra else {}).items()}
+        assert cli == want, spec.name
