@@ -4,7 +4,8 @@ Subscribes ``/joint_states`` (θe, θ̇e) and ``/fingertip_wrench`` (Fe), matche
 ``/desired_wrench`` (optional Fd override). Publishes, stamped with the step of its inputs,
 ``/fingertip_reference`` (Xr, PointStamped), ``/fingertip_desired`` (Xd, PointStamped),
 ``/joint_desired`` (θd, JointState) and ``~/adaptive_state`` (JointState whose named
-entries are the law's monitoring signals: e_x.. force error, g_x.., kp_x.., kv_x.., ...).
+entries are fd_x.. the desired force in use, then the law's monitoring signals: e_x.. force
+error, g_x.., kp_x.., kv_x.., ...).
 """
 from __future__ import annotations
 
@@ -90,7 +91,7 @@ class ImpedanceControllerNode(StageNode):
         self._pub_xd.publish(fill_point(self._m_xd, out.xd))
         self._m_thd.position = out.theta_d.tolist()
         self._pub_thd.publish(self._m_thd)
-        names, values = [], []
+        names, values = ['fd_x', 'fd_y', 'fd_z'], self.stage.fd.tolist()
         for key, v in out.state.items():
             v = np.atleast_1d(v)
             if v.size == 3:
