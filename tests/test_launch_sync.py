@@ -71,3 +71,22 @@ def test_launch_nodes_match_the_graph_runner(monkeypatch, tmp_path):
         want = {k: ('[' + ','.join(v) + ']' if isinstance(v, list) else str(v))
                 for k, v in (extra[0] if extra else {}).items()}
         assert cli == want, spec.name
+
+
+def test_foxglove_layout_plots_topics_the_graph_records():
+    import json
+    import re
+    from finger_bringup.recorder import GRAPH_TOPICS
+    path = os.path.join(os.path.dirname(LAUNCH), '..', '..', '..', 'docs', 'foxglove', 'finger_layout.json')
+    layout = json.load(open(path))
+    panels = set(layout['configById'])
+    leaves = set(re.findall(r'Plot![a-z0-9]+', json.dumps(layout['layout'])))
+    assert leaves == panels
+    for cfg in layout['configById'].values():
+        for p in cfg['paths']:
+            topic = re.match(r'(/[A-Za-z0-9_/]+)\.', p['value']).group(1)
+            assert topic in GRAPH_TOPICS, topic
+    # Fd is the first three entries of adaptive_state (fd_x, fd_y, fd_z)
+    import inspect
+    from impedance_controller import node
+    assert "['fd_x', 'fd_y', 'fd_z']" in inspect.getsource(node)

@@ -77,7 +77,7 @@ def timeseries_from_bag(bag_dir: str, scenario: Scenario) -> TimeSeries:
                    xd=np.array([xd.point.x, xd.point.y, xd.point.z]) if xd else nan3,
                    xe=forward_kinematics(q, geom),
                    xr=np.array([xr.point.x, xr.point.y, xr.point.z]) if xr else nan3,
-                   fd=fd, fe=fe,
+                   fd=axes('fd') if 'fd_x' in named else fd, fe=fe,
                    spool=np.array(tst.position) if tst else nan4,
                    cmd=np.array(cmd.position) if cmd else nan4,
                    tension=np.array(tst.effort) if tst else nan4,
