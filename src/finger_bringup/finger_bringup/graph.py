@@ -106,7 +106,9 @@ class GraphRunner:
         os.makedirs(self.run_dir, exist_ok=True)
         files = self.scenario.write_params_files(os.path.join(self.run_dir, 'params'))
         if self.record:
-            argv = self._argv(RECORDER, None) + ['-p', f'output:={os.path.abspath(self.record)}']
+            from .graph_spec import node_defaults_file
+            argv = self._argv(RECORDER, node_defaults_file(RECORDER.name)) + \
+                ['-p', f'output:={os.path.abspath(self.record)}']
             self._spawn(RECORDER, argv)
         # sinks first, the simulator last: it starts stepping once its peers are matched
         for spec in reversed(GRAPH):

@@ -13,7 +13,7 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from finger_bringup.graph_spec import GRAPH, RECORDER, startup_parameters
+from finger_bringup.graph_spec import GRAPH, RECORDER, node_defaults_file, startup_parameters
 from finger_bringup.scenario import load_scenario
 
 
@@ -27,7 +27,8 @@ def nodes_for(scenario_name: str, record: str = '', params_dir: str | None = Non
                for spec in GRAPH]
     if record:
         actions.append(Node(package=RECORDER.package, executable=RECORDER.executable,
-                            name=RECORDER.name, parameters=[{'output': os.path.abspath(record)}],
+                            name=RECORDER.name,
+                            parameters=[node_defaults_file(RECORDER.name), {'output': os.path.abspath(record)}],
                             output='screen'))
     return actions
 
