@@ -122,7 +122,7 @@ def test_two_graph_runs_are_bit_identical(graph_runs):
 def test_killing_a_node_fails_the_runner_naming_it(victim, tmp_path):
     domain = unique_domain_id()
     argv = [sys.executable, '-m', 'finger_bringup.graph', SCENARIO, '--duration', '600',
-            '--mode', 'realtime', '--run-dir', str(tmp_path / 'run')]
+            '--mode', 'realtime', '--max-restarts', '0', '--run-dir', str(tmp_path / 'run')]
     proc = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     lines = []

@@ -67,7 +67,8 @@ class GraphRunner:
 
     def __init__(self, scenario: Scenario, run_dir: str, record: str | None = None,
                  extra_params: dict[str, list[str]] | None = None, env: dict | None = None,
-                 start_timeout: float = 60.0, log=print):
+                 start_timeout: float = 60.0, log=print, nodes: tuple[str, ...] | None = None,
+                 max_restarts: int = 0):
         self.scenario = scenario
         self.run_dir = run_dir
         self.record = record
@@ -77,6 +78,11 @@ class GraphRunner:
         self.env['PYTHONUNBUFFERED'] = '1'
         self.start_timeout = start_timeout
         self.procs: list[Proc] = []
+        #: the subset of the graph this runner starts (the rest runs elsewhere, e.g. on
+        #: another host with --discovery subnet)
+        self.nodes = tuple(s.name for s in GRAPH) if nodes is None else tuple(nodes)
+        self.max_restarts = max_restarts
+        self.restarts: dict[str, int] = {}
         self.log = log
         self._stopping = False
 
@@ -111,8 +117,10 @@ class GraphRunner:
                 ['-p', f'output:={os.path.abspath(self.record)}']
             self._spawn(RECORDER, argv)
         # sinks first, the simulator last: it starts stepping once its peers are matched
+        self._files = files
         for spec in reversed(GRAPH):
-            self._spawn(spec, self._argv(spec, files[spec.name]))
+            if spec.name in self.nodes:
+                self._spawn(spec, self._argv(spec, files[spec.name]))
         self.wait_until_up()
 
     def node_names(self) -> set[str]:
@@ -160,15 +168,32 @@ class GraphRunner:
             parts.append(f'node {p.spec.name} {how}; last lines of {p.log_path}:\n{p.tail()}')
         return '\n'.join(parts)
 
+    def _restart(self, proc: Proc) -> bool:
+        """Start a crashed controller node again (bounded retries); False if none are left."""
+        n = self.restarts.get(proc.spec.name, 0)
+        if proc.spec.name == 'hand_sim_node' or n >= self.max_restarts:
+            return False
+        self.restarts[proc.spec.name] = n + 1
+        self.log(f'[graph] {self._death_report([proc])}\n[graph] restarting {proc.spec.name} '
+                 f'({n + 1} of {self.max_restarts})')
+        self.procs.remove(proc)
+        new = self._spawn(proc.spec, proc.argv)
+        self.log(f'[graph] {proc.spec.name} restarted (pid {new.popen.pid})')
+        return True
+
     def supervise(self, poll: float = 0.05) -> int:
-        """Block until the scenario ends (0) or a node dies (1)."""
-        sim = next(p for p in self.procs if p.spec.name == 'hand_sim_node')
+        """Block until the scenario ends (0) or a node dies for good (1). Crashed controller
+        nodes are restarted up to ``max_restarts`` times each (realtime mode)."""
+        sim = next((p for p in self.procs if p.spec.name == 'hand_sim_node'), None)
         while True:
             dead = self.dead()
-            if sim in dead and sim.popen.returncode == 0 and len(dead) == 1:
+            if sim is not None and sim in dead and sim.popen.returncode == 0 and len(dead) == 1:
                 self.log(f'[graph] scenario finished ({self.scenario.name})')
                 return 0
             if dead:
+                if all(p is not sim and p.popen.returncode != 0 for p in dead) and \
+                        all(self._restart(p) for p in dead):
+                    continue
                 self.log(f'[graph] ERROR: {self._death_report(dead)}')
                 return 1
             time.sleep(poll)
@@ -234,6 +259,13 @@ def main(argv=None) -> int:
     ap.add_argument('--mode', choices=('lockstep', 'realtime'), default=None)
     ap.add_argument('--delay', type=int, default=None, help='lockstep delay D (>= 1)')
     ap.add_argument('--duration', type=float, default=None, help='sim seconds (overrides the scenario)')
+    ap.add_argument('--nodes', default=None,
+                    help='comma-separated subset of the graph to start here (the rest runs on another host)')
+    ap.add_argument('--discovery', choices=('localhost', 'subnet'), default=None,
+                    help='DDS discovery range of the nodes: localhost (default, this host only) or '
+                         'subnet (opt-in: nodes on several hosts of the local network)')
+    ap.add_argument('--max-restarts', type=int, default=None,
+                    help='restarts of a crashed controller node (default 3 in realtime mode, 0 in lockstep)')
     ap.add_argument('-p', '--param', action='append', default=[], metavar='NODE:NAME:=VALUE',
                     help='extra parameter for one node, e.g. hand_sim_node:stall_timeout:=5.0')
     ns = ap.parse_args(argv)
@@ -256,10 +288,23 @@ def main(argv=None) -> int:
             print(f'[graph] bad --param {item!r}: expected NODE:NAME:=VALUE', file=sys.stderr)
             return 2
         extra.setdefault(node, []).append(rest)
+    nodes = None
+    if ns.nodes:
+        nodes = tuple(n.strip() for n in ns.nodes.split(',') if n.strip())
+        unknown = sorted(set(nodes) - {s.name for s in GRAPH})
+        if unknown:
+            print(f'[graph] unknown node(s) in --nodes: {unknown}', file=sys.stderr)
+            return 2
+    env = dict(os.environ)
+    if ns.discovery:
+        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = ns.discovery.upper()
+    mode = scenario.config['hand_sim_node']['SimNodeParams'].mode
+    restarts = ns.max_restarts if ns.max_restarts is not None else (3 if mode == 'realtime' else 0)
     run_dir = ns.run_dir or tempfile.mkdtemp(prefix=f'graph_{scenario.name}_')
-    print(f'[graph] scenario {scenario.name}: {scenario.duration} s, logs in {run_dir}', flush=True)
-    return run_graph(scenario, run_dir, record=ns.record, extra_params=extra,
-                     log=lambda m: print(m, flush=True))
+    print(f'[graph] scenario {scenario.name}: {scenario.duration} s, {mode}, logs in {run_dir}',
+          flush=True)
+    return run_graph(scenario, run_dir, record=ns.record, extra_params=extra, env=env,
+                     log=lambda m: print(m, flush=True), nodes=nodes, max_restarts=restarts)
 
 
 if __name__ == '__main__':
