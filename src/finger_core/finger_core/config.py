@@ -8,11 +8,26 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 from typing import Any, Mapping
 
 import yaml
 
 from .errors import ConfigError
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads ``1e10`` and ``1.0e10`` as floats (YAML 1.2), not strings."""
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                |\.[0-9_]+(?:[eE][-+][0-9]+)?
+                |[-+]?\.(?:inf|Inf|INF)
+                |\.(?:nan|NaN|NAN))$''', re.X),
+    list('-+0123456789.'))
 
 
 def load_yaml(path: str | os.PathLike) -> dict:
@@ -22,7 +37,7 @@ def load_yaml(path: str | os.PathLike) -> dict:
         raise ConfigError('<file>', 'file not found', source=path)
     try:
         with open(path, encoding='utf-8') as fh:
-            data = yaml.safe_load(fh)
+            data = yaml.load(fh, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         raise ConfigError('<file>', f'malformed YAML: {exc}', source=path) from None
     if data is None:
@@ -89,6 +104,11 @@ def dataclass_from_dict(cls, data: Mapping | None, prefix: str = '', source: str
             kwargs[name] = dataclass_from_dict(type(default), data.get(name), key, source)
         elif name in data:
             kwargs[name] = _check_value(key, data[name], default, source)
+            rng = (f.metadata or {}).get('range')
+            v = kwargs[name]
+            if rng is not None and isinstance(v, (int, float)) and not isinstance(v, bool) \
+                    and not rng[0] <= v <= rng[1]:
+                raise ConfigError(key, f'must be in [{rng[0]}, {rng[1]}], got {v!r}', source)
     try:
         return cls(**kwargs)
     except ConfigError as exc:

@@ -56,3 +56,19 @@ def test_load_yaml_errors(tmp_path):
     lst.write_text('- 1\n- 2\n')
     with pytest.raises(ConfigError, match='mapping'):
         load_yaml(lst)
+
+
+def test_exponent_floats_without_a_dot_or_sign_are_numbers(tmp_path):
+    f = tmp_path / 'e.yaml'
+    f.write_text('a: 1.0e10\nb: 1e5\nc: -2.5E-3\nd: "1e3"\ne: 3\n')
+    assert load_yaml(f) == {'a': 1e10, 'b': 1e5, 'c': -2.5e-3, 'd': '1e3', 'e': 3}
+
+
+def test_metadata_range_is_enforced():
+    @dataclass(frozen=True)
+    class Ranged:
+        gain: float = field(default=1.0, metadata={'range': (0.0, 10.0)})
+
+    assert dataclass_from_dict(Ranged, {'gain': 10.0}).gain == 10.0
+    with pytest.raises(ConfigError, match=r'gain: must be in \[0.0, 10.0\]'):
+        dataclass_from_dict(Ranged, {'gain': 10.5})
