@@ -370,7 +370,7 @@ def test_bit_identical_runs():
 def test_absurd_tendon_stiffness_raises_the_instability_error(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # MuJoCo appends its warnings to ./MUJOCO_LOG.TXT
     # (with the default 250 N drive limit the clamped tension cannot diverge)
-    sim = make(tendons={'stiffness': 1e10, 'damping': 0.0, 'max_tension': 1e9})
+    sim = make(tendons={'stiffness': 1e10, 'damping': 0.0, 'max_tension': 1e7})
     with pytest.raises(SimulationInstabilityError, match='mjWARN_BAD.*at step'):
         run(sim, paper_push(sim), 500)
     with pytest.raises(SimulationInstabilityError):  # and it stays so: no silent reset
