@@ -1,0 +1,40 @@
+"""Realtime mode (issue 5): the simulator is paced by wall-clock deadlines at 1 kHz, applies
+the newest command, counts missed periods, and the graph closes the loop. Speed figures are
+in BENCHMARKS.md; this test asserts behaviour only, never timing."""
+import subprocess
+import sys
+
+import pytest
+from sensor_msgs.msg import JointState
+
+from rosgraph import Probe, ros_env, unique_domain_id
+
+pytestmark = pytest.mark.integration
+
+
+def test_realtime_graph_closes_the_loop(tmp_path):
+    domain = unique_domain_id()
+    with Probe(domain, 'rt_probe') as probe:
+        probe.subscribe(JointState, '/joint_states')
+        probe.subscribe(JointState, '/tendon_commands')
+        proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
+                                 '--duration', '1.0', '--max-restarts', '0', '--run-dir', str(tmp_path / 'run')],
+                                env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            probe.wait_for(lambda: proc.poll() is not None, 240, 'the realtime run to end')
+            out = proc.stdout.read()
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == 0, out
+        for _ in range(20):
+            probe.spin_once(0.01)
+    states = probe.messages['/joint_states']
+    cmds = probe.messages['/tendon_commands']
+    steps = [m.header.stamp.sec * 1000 + m.header.stamp.nanosec // 1_000_000 for m in states]
+    assert steps == sorted(set(steps)) and steps[-1] >= 1000       # strictly increasing sim time
+    assert len(cmds) > 0.5 * len(states)                             # the controllers answered
+    log = (tmp_path / 'run' / 'hand_sim_node.log').read_text()
+    assert 'missed periods' in log
+    # the finger tracked the trajectory into contact: the loop was really closed
+    assert max(abs(v) for v in states[-1].position[:3]) > 1.0
