@@ -433,7 +433,12 @@ class FingerSimulator:
         else:
             mujoco.mj_step(m, d, nstep=n)
         self._k += 1
+        v_mount = float(self._v_env_v[0])
         self._pin_environment(self._k)
+        # The cylinder hangs on env_spring below the carriage: re-pinning the carriage's normal
+        # velocity must not teleport the cylinder's (a 0.1 m/s jump at a ramp's start kicked
+        # the contact by ~2.4 N in one period); its absolute velocity changes only by forces.
+        self._v_qdall[self._env_v[2]] -= float(self._v_env_v[0]) - v_mount
         mujoco.mj_forward(m, d)
         self._check()
         self._update_sensor()
