@@ -2,14 +2,29 @@
 
 All take a ``TimeSeries`` (see ``timeseries.py``) and return plain floats/lists in SI units.
 
-* free space (Figs. 10-12): joint error |θd - θe| per joint (θ1..θ3) at 0.5 s and at the end
-  of the run (after settling);
+* free space (Figs. 10-12): joint error |θd - θe| per joint (θ1..θ3) at 0.5 s, at 0.6 s and at
+  the end of the run (after settling);
 * contact (Figs. 14-15): mean |Fd - Fe| per axis and of the norm, from 0.1 s after the first
-  contact to the end;
-* surface step (Fig. 17): overshoot per axis = peak |Fe - Fd| after the step over |Fd| of that
-  axis, in %; settling time = time from the start of the step until |Fe - Fd| stays within 5%
-  of |Fd| on every axis with a non-zero Fd;
+  contact (|Fe| > ``loop.CONTACT_FORCE``) to the end;
+* surface step (Fig. 17), from the start of the step ``t_step`` to the end of the run, on every
+  axis a with Fd_a != 0:
+
+  - ``overshoot_percent``: the largest excess of the force beyond the desired one, *in the
+    direction of Fd*, max(0, max_t sign(Fd_a) (Fe_a - Fd_a)) / |Fd_a| in %. This is how the
+    paper's Fig. 17 reads (the force peaks ~70 % above Fd after the surface steps toward the
+    finger); a force still below Fd (not yet converged) is not an overshoot;
+  - ``peak_deviation_percent``: max_t |Fe_a - Fd_a| / |Fd_a| in %, either sign (the largest
+    error after the step, including any error left before it);
+  - ``settling_time``: time from ``t_step`` until |Fe_a - Fd_a| stays within ``band`` = 5 % of
+    |Fd_a| on every such axis to the end of the run (0 if it never leaves the band, inf if it
+    is outside at the last sample). The band is relative to Fd because the step is a
+    disturbance: the force returns to the same Fd, there is no "final value change".
+
 * moving surface (Fig. 19): mean and max of the force-error norm, as for contact.
+
+``fingertip_stiffness`` gives the finger's own stiffness along the contact normal (tendon
+elasticity through R and the coupled Jacobian, docs/model.md) and in series with the surface:
+the stiffness the force loop actually sees; the report states it next to every contact result.
 """
 from __future__ import annotations
 
@@ -18,6 +33,7 @@ import numpy as np
 from .timeseries import TimeSeries
 
 SETTLE_AFTER_CONTACT = 0.1  # s, start of the contact averaging window
+SETTLING_BAND = 0.05        # fraction of |Fd_a|
 
 
 def _index_at(ts: TimeSeries, t: float) -> int:
@@ -58,15 +74,22 @@ def contact_metrics(ts: TimeSeries, settle: float = SETTLE_AFTER_CONTACT, t_end:
     }
 
 
-def step_metrics(ts: TimeSeries, t_step: float, band: float = 0.05) -> dict:
+def step_metrics(ts: TimeSeries, t_step: float, band: float = SETTLING_BAND) -> dict:
+    """Overshoot, peak deviation (% of |Fd_a|, NaN on axes with Fd_a = 0) and settling time (s)."""
     i0 = _index_at(ts, t_step)
     fd = ts['fd'][i0]
     e = ts['fe'][i0:] - ts['fd'][i0:]
     t = ts['t'][i0:] - ts['t'][i0]
-    overshoot = []
     axes = [a for a in range(3) if abs(fd[a]) > 1e-9]
+    overshoot, peak = [], []
     for a in range(3):
-        overshoot.append(float(np.max(np.abs(e[:, a])) / abs(fd[a]) * 100.0) if a in axes else float('nan'))
+        if a in axes:
+            excess = np.sign(fd[a]) * e[:, a]
+            overshoot.append(float(max(0.0, np.max(excess)) / abs(fd[a]) * 100.0))
+            peak.append(float(np.max(np.abs(e[:, a])) / abs(fd[a]) * 100.0))
+        else:
+            overshoot.append(float('nan'))
+            peak.append(float('nan'))
     outside = np.zeros(len(t), dtype=bool)
     for a in axes:
         outside |= np.abs(e[:, a]) > band * abs(fd[a])
@@ -77,7 +100,7 @@ def step_metrics(ts: TimeSeries, t_step: float, band: float = 0.05) -> dict:
         settling = float('inf')
     else:
         settling = float(t[idx[-1] + 1])
-    return {'overshoot_percent': overshoot, 'settling_time': settling}
+    return {'overshoot_percent': overshoot, 'peak_deviation_percent': peak, 'settling_time': settling}
 
 
 def moving_metrics(ts: TimeSeries) -> dict:
@@ -99,3 +122,29 @@ def scenario_metrics(kind: str, ts: TimeSeries, **kw) -> dict:
     if kind == 'moving':
         return moving_metrics(ts)
     raise ValueError(f'unknown metrics kind {kind!r}')
+
+
+def fingertip_stiffness(theta, tendon_stiffness: float, normal, surface_stiffness: float | None = None) -> dict:
+    """The finger's Cartesian stiffness at ``theta`` ((3,) or (4,) rad; θ4 follows Eq. 17).
+
+    K_θ = R diag(k) Rᵀ (Eq. 3 routing, equal tendon stiffness ``tendon_stiffness`` N/m),
+    K_x = (J K_θ⁻¹ Jᵀ)⁻¹ with the coupled Jacobian J (3, 3) (docs/model.md). Returns
+    ``K_x`` (3, 3) N/m; ``along_normal`` = 1 / (n̂ᵀ K_x⁻¹ n̂) N/m, the force per metre of
+    fingertip travel along the unit normal when the tangential directions are free; and, if
+    ``surface_stiffness`` (N/m) is given, ``in_series`` = 1 / (1/along_normal + 1/surface),
+    the spool-to-force stiffness the force loop sees along n.
+    """
+    from finger_core.geometry import TendonRadii
+    from finger_core.kinematics import coupled_jacobian
+    from finger_core.tendons import tendon_matrix
+    R = tendon_matrix(TendonRadii())
+    k_theta = R @ (float(tendon_stiffness) * R.T)
+    j = coupled_jacobian(np.asarray(theta, dtype=float)[:3])
+    compliance = j @ np.linalg.solve(k_theta, j.T)
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    along = 1.0 / float(n @ compliance @ n)
+    out = {'K_x': np.linalg.inv(compliance).tolist(), 'along_normal': along}
+    if surface_stiffness is not None:
+        out['in_series'] = 1.0 / (1.0 / along + 1.0 / float(surface_stiffness))
+    return out
