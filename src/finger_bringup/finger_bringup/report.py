@@ -28,7 +28,7 @@ import sys
 import numpy as np
 
 from finger_core.config import load_yaml
-from finger_core.errors import ConfigError
+from finger_core.errors import ConfigError, FingerError
 
 from .graph_spec import config_dir
 from .metrics import fingertip_stiffness, scenario_metrics
@@ -303,6 +303,7 @@ def markdown_table(results: dict) -> str:
 
     A measured value that meets the row's goal is marked ✓, one that misses it ✗ (no mark: the
     goal does not apply, e.g. the overshoot of a force that had not converged before the step).
+    A run that failed (``metrics['error']``, e.g. the physics diverged) reads "run failed".
     """
     lines = []
     for name, per in results.items():
@@ -314,6 +315,9 @@ def markdown_table(results: dict) -> str:
         for key, label, paper, goal, check in ROWS[kind]:
             cells = []
             for c in ctrls:
+                if 'error' in per[c]:
+                    cells.append('run failed' + (' ✗' if check is not None else ''))
+                    continue
                 v = per[c].get(key)
                 cell = _fmt(v)
                 ok = check(v, per[c]) if check is not None else None
@@ -350,7 +354,14 @@ def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = Tru
             run_dir = os.path.join(out_dir, name, ctrl)
             os.makedirs(run_dir, exist_ok=True)
             snap = os.path.join(run_dir, 'snapshot.png') if plots and ctrl == controllers[0] else None
-            ts = run_embedded(scenario, progress=progress, snapshot=snap)
+            try:
+                ts = run_embedded(scenario, progress=progress, snapshot=snap)
+            except FingerError as exc:          # e.g. the physics diverged: report it, go on
+                results[name][ctrl] = {'kind': metrics_spec(scenario)['kind'], 'error': str(exc)}
+                with open(os.path.join(run_dir, 'error.txt'), 'w', encoding='utf-8') as fh:
+                    fh.write(str(exc) + '\n')
+                log(f'[report] {name} / {ctrl}: run failed: {exc}')
+                continue
             results[name][ctrl] = write_run(scenario, ts, run_dir, plots=plots)
             series[ctrl] = ts
             log(f'[report] {name} / {ctrl}: ' + json.dumps(
@@ -396,6 +407,10 @@ def main(argv=None) -> int:
         print(f'[report] invalid configuration: {exc}', file=sys.stderr)
         return 2
     print(markdown_table(results))
+    failed = [f'{n}/{c}' for n, per in results.items() for c, m in per.items() if 'error' in m]
+    if failed:
+        print(f'[report] failed runs: {", ".join(failed)}', file=sys.stderr)
+        return 1
     return 0
 
 

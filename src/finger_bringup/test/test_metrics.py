@@ -130,6 +130,8 @@ def test_markdown_table_has_a_column_per_variant_and_goal_marks():
     row = next(x for x in lines if x.startswith('| settling'))
     assert '0.013 ✓' in row and 'not settled ✗' in row
     assert report.goal_checks('step', slow)['overshoot_percent'] is None
+    md = report.markdown_table({'contact_10k': {'a': {'kind': 'contact', 'error': 'diverged'}}})
+    assert '| mean \\|Fd - Fe\\| (N) | < 0.5 | < 0.5 (goal < 0.2) | run failed ✗ |' in md.splitlines()
 
 
 def test_variants_are_overrides_of_the_controller_sections(tmp_path, monkeypatch):
