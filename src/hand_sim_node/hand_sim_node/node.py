@@ -259,6 +259,11 @@ class HandSimNode(Node):
                     self._last_progress = time.monotonic()
                     self._publish_state()
         else:
+            # started by the graph runner (wait_for_nodes set): start the clock once the
+            # controllers are up; started alone: run at once
+            if any(self._node_params.value.wait_for_nodes) and not self._wait_for_graph(executor):
+                self.exit_code = 1
+                return
             thread = threading.Thread(target=self._realtime_loop, daemon=True)
             thread.start()
             while rclpy.ok(context=self.context) and not self.done:
