@@ -40,6 +40,7 @@ from finger_ros.stage_node import READY_TOPIC
 from finger_ros.stamps import stamp_to_ns
 
 from .node_params import SimNodeParams
+from .watchdog import CommandWatchdog
 from .sim_config import SimConfig
 from .simulator import FingerSimulator
 
@@ -59,6 +60,8 @@ class HandSimNode(Node):
         self._last_good = self._hold.copy()
         self._pending: dict[int, np.ndarray] = {}
         self._latest_cmd = self._hold.copy()
+        self._fresh_cmd = None
+        self._watchdog = CommandWatchdog(p.watchdog)
         self.done = False
         self.exit_code = 0
         self.published = 0
@@ -121,6 +124,7 @@ class HandSimNode(Node):
         if self._mode == 'realtime':
             with self._lock:
                 self._latest_cmd = cmd
+                self._fresh_cmd = cmd
             return
         k = self.sim.state().k
         if j < k - self._delay + 1 or j > k:
@@ -290,10 +294,33 @@ class HandSimNode(Node):
                 k += missed
                 self._pub_missed.publish(UInt64(data=self.missed_periods))
             with self._lock:
-                cmd = self._latest_cmd
+                fresh, self._fresh_cmd = self._fresh_cmd, None
+            state = self.sim.state()
+            cmd = self._watchdog.update(state.t, state.q, fresh)
+            if self._watchdog.events:
+                self._report_watchdog(self._watchdog.events.pop(0))
             if not self._step_with(cmd):
                 return
             self._publish_state()
+
+    def _report_watchdog(self, event):
+        what, t = event
+        arr = DiagnosticArray()
+        arr.header.stamp = self._m_joints.header.stamp
+        timeout = self._node_params.value.watchdog.timeout
+        if what == 'tripped':
+            st = DiagnosticStatus(level=DiagnosticStatus.WARN, name='hand_sim_node: command watchdog',
+                                  message=f'no tendon command for {timeout * 1e3:.0f} ms of sim time: '
+                                          'ramping the spools to the pretension hold',
+                                  hardware_id='tendon_finger')
+            self.get_logger().warn(f'{st.message} (t = {t:.3f} s)')
+        else:
+            st = DiagnosticStatus(level=DiagnosticStatus.OK, name='hand_sim_node: command watchdog',
+                                  message='tendon commands resumed', hardware_id='tendon_finger')
+            self.get_logger().info(f'{st.message} (t = {t:.3f} s)')
+        st.values = [KeyValue(key='sim_time', value=f'{t:.3f}')]
+        arr.status = [st]
+        self._pub_diag.publish(arr)
 
     def close(self):
         # reliable delivery of the last messages before the process goes away

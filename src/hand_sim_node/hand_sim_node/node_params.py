@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from finger_core.errors import ConfigError
 
 from .sim_config import SimConfig
+from .watchdog import WatchdogParams
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,8 @@ class SimNodeParams:
     stall_timeout: float = field(default=2.0, metadata={
         'description': 'lockstep: wall-clock seconds without the awaited command before the current state is re-sent',
         'range': (0.05, 3600.0)})
+
+    watchdog: WatchdogParams = field(default_factory=WatchdogParams)
 
     def __post_init__(self):
         if self.mode not in ('lockstep', 'realtime'):
