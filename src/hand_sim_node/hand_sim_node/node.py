@@ -277,6 +277,14 @@ class HandSimNode(Node):
         executor.remove_node(self)
 
     def _realtime_loop(self):
+        try:
+            self._realtime_steps()
+        except Exception:  # noqa: BLE001
+            if rclpy.ok(context=self.context) and not self.done:
+                raise
+            # shutting down (SIGINT): the context went away under the loop
+
+    def _realtime_steps(self):
         period = self._dt_ns * 1e-9
         self._publish_state()
         t0 = time.monotonic()
