@@ -1,6 +1,7 @@
 """Helpers for tests that start real node processes and watch real topics."""
 from __future__ import annotations
 
+import itertools
 import os
 import signal
 import subprocess
@@ -16,9 +17,13 @@ def executable(package: str, exe: str) -> str:
     return os.path.join(get_package_prefix(package), 'lib', package, exe)
 
 
+_domains = itertools.count()
+
+
 def unique_domain_id() -> int:
-    """A ROS domain id for this test process, so concurrent test runs do not see each other."""
-    return 1 + (os.getpid() * 7 + int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:] or 0)) % 100
+    """A fresh ROS domain id for each call (1..100), so tests of one run and concurrent test
+    runs do not see each other's nodes."""
+    return 1 + (os.getpid() * 7 + next(_domains) * 37) % 100
 
 
 def ros_env(domain_id: int | None = None, **extra) -> dict:

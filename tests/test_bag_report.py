@@ -1,6 +1,8 @@
 """A graph run recorded to a bag gives the same time series and metrics as the embedded run
 of the same scenario (issue 6: reports from recordings)."""
 import json
+
+import numpy as np
 import subprocess
 import sys
 
@@ -26,7 +28,10 @@ def test_report_from_bag_equals_embedded(scenario, duration, tmp_path):
     from_bag = timeseries_from_bag(str(bag), sc)
     embedded = run_embedded(sc)
     assert from_bag.n == embedded.n == int(round(duration * 1000)) + 1
-    assert from_bag.equal_bits(embedded)
+    diff = {name: np.argwhere(~((from_bag[name] == embedded[name]) |
+                                (np.isnan(from_bag[name]) & np.isnan(embedded[name])))).tolist()[:5]
+            for name in from_bag.data}
+    assert from_bag.equal_bits(embedded), {k: v for k, v in diff.items() if v}
     mb, me = compute_metrics(sc, from_bag), compute_metrics(sc, embedded)
     assert json.dumps(mb, sort_keys=True, default=float) == json.dumps(me, sort_keys=True, default=float)
     assert mb['first_contact_time'] is not None

@@ -98,13 +98,14 @@ def test_default_scope_is_invisible_from_the_other_namespace(two_hosts, tmp_path
         wait_for(lambda: 'all nodes up' in runner.stdout.readline() or runner.poll() is not None, 120,
                  message='graph up in namespace A')
         assert runner.poll() is None
-        probe = [sys.executable, os.path.join(HERE, 'netns_probe.py'), '8']
-        # the same probe in the graph's own namespace sees it: the probe itself works
-        same = in_ns(a, domain, *probe)
+        probe = [sys.executable, os.path.join(HERE, 'netns_probe.py')]
+        # the same probe in the graph's own namespace sees it (it stops at the first message;
+        # up to 30 s on a loaded machine): the probe itself works
+        same = in_ns(a, domain, *probe, '30')
         seen = json.loads(same.communicate(timeout=60)[0].strip().splitlines()[-1])
         assert seen['joint_states'] > 0 and 'hand_sim_node' in seen['nodes']
         assert seen['command_subscribers'] >= 1
-        other = in_ns(b, domain, *probe)
+        other = in_ns(b, domain, *probe, '8')
         seen = json.loads(other.communicate(timeout=60)[0].strip().splitlines()[-1])
         assert seen == {'joint_states': 0, 'nodes': [], 'command_subscribers': 0}
     finally:

@@ -20,7 +20,8 @@ def test_realtime_graph_closes_the_loop(tmp_path):
         proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
                                  '--duration', '1.0', '--max-restarts', '0', '--run-dir', str(tmp_path / 'run'),
                                  # this test is about the loop, not the watchdog (test_watchdog)
-                                 '-p', 'hand_sim_node:watchdog.timeout:=1.0'],
+                                 '-p', 'hand_sim_node:watchdog.timeout:=1.0',
+                                 '-p', 'hand_sim_node:expected_state_subscribers:=3'],  # + this probe
                                 env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         try:
             probe.wait_for(lambda: proc.poll() is not None, 240, 'the realtime run to end')
