@@ -26,6 +26,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt64
@@ -78,8 +79,12 @@ class HandSimNode(Node):
         self._sub_cmd = self.create_subscription(JointState, '/tendon_commands', self._on_command,
                                                  COMMAND_QOS)
         self._ready_nodes: set[str] = set()
+        # depth > 1: the latched announcements of several nodes can arrive at once, and a
+        # depth-1 history would keep only the last of them
+        ready_qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
+                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.create_subscription(String, READY_TOPIC, lambda m: self._ready_nodes.add(m.data),
-                                 LATCHED_QOS)
+                                 ready_qos)
         # preallocated messages (filled in place each step)
         self._m_clock, self._m_joints, self._m_wrench = Clock(), JointState(), WrenchStamped()
         self._m_tendons, self._m_env = JointState(), PoseStamped()
