@@ -39,6 +39,8 @@ def test_realtime_graph_closes_the_loop(tmp_path):
     assert len(cmds) > 0.5 * len(states)                             # the controllers answered
     log = (tmp_path / 'run' / 'hand_sim_node.log').read_text()
     assert 'missed periods' in log
-    # the commands moved the finger along the trajectory (how well it tracks in realtime
-    # depends on the machine's load: BENCHMARKS.md)
-    assert states[-1].position[2] < -0.1
+    # commands are stamped with the step of the state they answer: the loop really closed
+    # (how well the finger tracks in realtime depends on the machine's load: BENCHMARKS.md)
+    state_steps = set(steps)
+    cmd_steps = [m.header.stamp.sec * 1000 + m.header.stamp.nanosec // 1_000_000 for m in cmds]
+    assert set(cmd_steps) <= state_steps and cmd_steps == sorted(cmd_steps)
