@@ -14,7 +14,10 @@ got = []
 node.create_subscription(JointState, '/joint_states', got.append, 10)
 pub = node.create_publisher(JointState, '/tendon_commands', 10)
 deadline = time.monotonic() + seconds
-while time.monotonic() < deadline and not got:
+# until a state arrived and discovery lists the simulator and a command subscriber (the
+# graph's own namespace), or the time is up (the other namespace)
+while time.monotonic() < deadline and not (got and 'hand_sim_node' in node.get_node_names()
+                                           and pub.get_subscription_count() >= 1):
     rclpy.spin_once(node, timeout_sec=0.1)
 cmd = JointState(name=['t1', 't2', 't3', 't4'], position=[0.0] * 4)
 pub.publish(cmd)
