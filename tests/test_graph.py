@@ -1,7 +1,7 @@
 """The full graph of separate processes (issue 5 acceptance):
 
 * in lockstep it reproduces the embedded runner's time series (same D) to < 1e-9, and two
-  graph runs are bit-identical;
+  graph runs are bit-identical, for D = 1 and for the pipelined D = 2 (issue 7's fast path);
 * /fingertip_wrench and /joint_states carry exactly one message per 1 ms of sim time;
 * killing any node makes the graph runner name it and exit non-zero.
 """
@@ -10,6 +10,7 @@ import re
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -47,7 +48,16 @@ def run_graph_collect(domain, tmp_path, delay=1, duration=DURATION):
             if proc.poll() is None:
                 proc.kill()
         assert proc.returncode == 0, out
-        # drain what is still in flight
+        # drain what is still queued for the probe (its executor takes one message per spin:
+        # it trails a fast graph), until every loop topic has its last step or nothing comes
+        want = {t: n - (0 if t in ('/joint_states', '/fingertip_wrench') else delay) for t in topics}
+        quiet_since = time.monotonic()
+        while time.monotonic() - quiet_since < 2.0 and \
+                any(len(probe.messages[t]) < want[t] for t in topics):
+            before = sum(len(v) for v in probe.messages.values())
+            probe.spin_once(0.01)
+            if sum(len(v) for v in probe.messages.values()) > before:
+                quiet_since = time.monotonic()
         for _ in range(20):
             probe.spin_once(0.01)
         return probe.messages, out
@@ -68,19 +78,24 @@ def arrays(messages):
     }
 
 
+@pytest.fixture(scope='module', params=[1, 2], ids=['D1', 'D2'])
+def delay(request):
+    return request.param
+
+
 @pytest.fixture(scope='module')
-def graph_runs(tmp_path_factory):
+def graph_runs(tmp_path_factory, delay):
     domain = unique_domain_id()
-    first = run_graph_collect(domain, tmp_path_factory.mktemp('g1'))
-    second = run_graph_collect(domain, tmp_path_factory.mktemp('g2'))
+    first = run_graph_collect(domain, tmp_path_factory.mktemp('g1'), delay=delay)
+    second = run_graph_collect(domain, tmp_path_factory.mktemp('g2'), delay=delay)
     return first, second
 
 
 @pytest.fixture(scope='module')
-def embedded_run():
+def embedded_run(delay):
     from finger_bringup.embedded import run_embedded
     from finger_bringup.scenario import load_scenario
-    return run_embedded(load_scenario(SCENARIO, {'duration': DURATION, 'lockstep_delay': 1}))
+    return run_embedded(load_scenario(SCENARIO, {'duration': DURATION, 'lockstep_delay': delay}))
 
 
 def test_exactly_one_message_per_step(graph_runs):
@@ -91,7 +106,7 @@ def test_exactly_one_message_per_step(graph_runs):
         assert steps == list(range(n)), topic
 
 
-def test_graph_reproduces_embedded_runner(graph_runs, embedded_run):
+def test_graph_reproduces_embedded_runner(graph_runs, embedded_run, delay):
     (messages, _), _ = graph_runs
     got = arrays(messages)
     ts = embedded_run
@@ -99,10 +114,12 @@ def test_graph_reproduces_embedded_runner(graph_runs, embedded_run):
     for name, col in (('theta_e', 'theta_e'), ('fe', 'fe'), ('xr', 'xr'), ('theta_r', 'theta_r'),
                       ('cmd', 'cmd')):
         steps = sorted(k for k in got[name] if k < n)
-        assert len(steps) >= n - 1, name
+        assert len(steps) >= n - delay, name
         g = np.array([got[name][k] for k in steps])
         e = ts[col][steps]
         assert np.max(np.abs(g - e)) < 1e-9, name
+        # the same code on the same inputs: equal to the bit, not only to 1e-9
+        assert np.array_equal(g.view(np.uint64), e.view(np.uint64)), name
     # the run actually made contact, so the comparison covers force control too
     assert np.max(np.abs(ts['fe'])) > 1.0
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from collections import deque
@@ -24,7 +25,7 @@ from finger_core.errors import ConfigError, FingerError
 
 from .loop import CONTACT_FORCE, ControlStack, make_simulator
 from .scenario import Scenario, load_scenario
-from .timeseries import TimeSeries
+from .timeseries import GROUPS, TimeSeries
 
 
 def record_row(ts: TimeSeries, i: int, st, out, fd):
@@ -37,6 +38,35 @@ def record_row(ts: TimeSeries, i: int, st, out, fd):
                kv=a.get('kv', np.full(3, np.nan)))
 
 
+_NAN3 = [math.nan] * 3
+
+
+def _row(st, out, fd) -> list:
+    """The values ``record_row`` stores, as one flat list in ``timeseries.GROUPS`` order.
+
+    Plain lists are ~5x cheaper per step than 18 numpy row assignments; the floats are the
+    same (``contact`` as ``np.linalg.norm``: the square root of the dot product).
+    """
+    imp, a = out.imp, out.imp.state
+    fe = st.wrench[:3]
+    g, kp, kv = a.get('g'), a.get('kp'), a.get('kv')
+    return ([st.k, st.t] + imp.theta_d.tolist() + st.q.tolist() + out.theta_r.tolist()
+            + imp.xd.tolist() + imp.xe.tolist() + imp.xr.tolist() + fd.tolist() + fe.tolist()
+            + st.spool.tolist() + out.cmd.tolist() + st.tension.tolist()
+            + st.env_pose[:3].tolist() + [float(math.sqrt(float(fe.dot(fe))) > CONTACT_FORCE)]
+            + (_NAN3 if g is None else g.tolist()) + (_NAN3 if kp is None else kp.tolist())
+            + (_NAN3 if kv is None else kv.tolist()))
+
+
+def _fill(ts: TimeSeries, rows: list) -> None:
+    """Columns of ``ts`` from the rows of ``_row`` (row i is step i)."""
+    m = np.array(rows, dtype=float)
+    c = 0
+    for name, w in GROUPS:
+        ts.data[name][:len(rows)] = m[:, c] if w == 1 else m[:, c:c + w]
+        c += w
+
+
 def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | None = None,
                  on_step=None) -> TimeSeries:
     """Run ``scenario``; returns the time series of steps 0..N (N = duration / control_dt)."""
@@ -45,36 +75,39 @@ def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | Non
     n = scenario.steps
     delay = scenario.lockstep_delay
     ts = TimeSeries(n + 1)
+    rows: list = []
     hold = np.asarray(sim.initial_spool_command(), dtype=float)
     queue: deque = deque()
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=n, desc=scenario.name, unit='step', leave=False, mininterval=0.5)
-    rendered = False
+    rendered = not snapshot
+    step, state, set_cmd, sim_step = stack.step, sim.state, sim.set_spool_command, sim.step
+    fd_of = stack.impedance
     try:
         for k in range(n + 1):
-            st = sim.state()
-            out = stack.step(k, st.q, st.qd, st.wrench[:3])
-            record_row(ts, k, st, out, stack.impedance.fd)
+            st = state()
+            out = step(k, st.q, st.qd, st.wrench[:3])
+            rows.append(_row(st, out, fd_of.fd))
             if on_step is not None:
                 on_step(k, st, out)
-            if snapshot and not rendered and st.in_contact:
+            if not rendered and st.in_contact:
                 sim.render(snapshot)
                 rendered = True
             if k == n:
                 break
             queue.append(out.cmd)
-            need = k - delay + 1
-            sim.set_spool_command(hold if need < 0 else queue.popleft())
-            sim.step()
+            set_cmd(hold if k - delay + 1 < 0 else queue.popleft())
+            sim_step()
             if bar is not None:
                 bar.update(1)
     finally:
         if bar is not None:
             bar.close()
-    if snapshot and not rendered:
+    if not rendered:
         sim.render(snapshot)
+    _fill(ts, rows)
     return ts
 
 

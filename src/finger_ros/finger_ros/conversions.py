@@ -11,11 +11,16 @@ from sensor_msgs.msg import JointState
 from finger_core.errors import InputError
 
 
+_isfinite = math.isfinite
+
+
 def _finite(values, topic: str, what: str) -> np.ndarray:
-    arr = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f'{topic}: {what} contains NaN or Inf: {arr.tolist()}')
-    return arr
+    # math.isfinite over the few values of a message beats np.isfinite + np.all on them
+    for v in values:
+        if not _isfinite(v):
+            arr = np.asarray(values, dtype=float)
+            raise InputError(f'{topic}: {what} contains NaN or Inf: {arr.tolist()}')
+    return np.array(values, dtype=float)
 
 
 def named_arrays(msg: JointState, names: tuple[str, ...], topic: str,
@@ -38,13 +43,14 @@ def named_arrays(msg: JointState, names: tuple[str, ...], topic: str,
         order = None
     out = {}
     n = len(names)
+    n_got = len(got)
     for f in fields:
         vals = getattr(msg, f)
         if len(vals) == 0 and f not in required:
             out[f] = np.zeros(n)
             continue
-        if len(vals) != len(got):
-            raise InputError(f'{topic}: {f} has {len(vals)} entries for {len(got)} names')
+        if len(vals) != n_got:
+            raise InputError(f'{topic}: {f} has {len(vals)} entries for {n_got} names')
         arr = _finite(vals, topic, f)
         out[f] = arr[order] if order is not None else arr
     return out
@@ -62,6 +68,16 @@ def wrench_to_array(msg: WrenchStamped, topic: str) -> np.ndarray:
     """(6,) [Fx, Fy, Fz, Tx, Ty, Tz] from a WrenchStamped, validated."""
     f, t = msg.wrench.force, msg.wrench.torque
     return _finite([f.x, f.y, f.z, t.x, t.y, t.z], topic, 'wrench')
+
+
+def force_to_array(msg: WrenchStamped, topic: str) -> np.ndarray:
+    """(3,) [Fx, Fy, Fz] of a WrenchStamped, the whole wrench validated (= wrench_to_array[:3])."""
+    f, t = msg.wrench.force, msg.wrench.torque
+    fx, fy, fz = f.x, f.y, f.z
+    if not (_isfinite(fx) and _isfinite(fy) and _isfinite(fz) and _isfinite(t.x)
+            and _isfinite(t.y) and _isfinite(t.z)):
+        _finite([fx, fy, fz, t.x, t.y, t.z], topic, 'wrench')
+    return np.array((fx, fy, fz))
 
 
 def fill_wrench(msg: WrenchStamped, w) -> WrenchStamped:

@@ -11,12 +11,25 @@ Modes (parameter ``mode``):
 * ``lockstep``: before step k -> k+1 the node waits for the command computed from the state
   of step ``k - lockstep_delay + 1`` (the initial hold command before that exists), so a run
   is deterministic and equals the embedded runner with the same delay.
-* ``realtime``: a thread paced by absolute wall-clock deadlines at 1/control_dt applies the
+* ``realtime``: a loop paced by absolute wall-clock deadlines at 1/control_dt applies the
   newest command, steps, publishes, and counts missed periods.
+
+Both modes run in one thread without an executor on the hot path: commands are taken from
+``/tendon_commands`` by a ``finger_ros.stage_node.TakeLoop`` (one reused wait set,
+``take_message`` until the queue is empty after every wake-up); the executor serves the
+node's parameter services and ``/loop_ready`` a few times a second.
+
+Instrumentation (cheap: a clock read and a histogram increment per step; fixed memory):
+``loop_latency`` is, per command, the wall time from publishing the state of its stamp to
+the command's arrival (lockstep) or to the start of the period that applies it (realtime:
+state stamp to the command being applied). Realtime also records each period's start
+lateness against its deadline and the interval between consecutive period starts. The
+summary (counts, p50/p99/max in ms) is logged as one ``loop stats: {json}`` line and
+published on ``/diagnostics`` when the node finishes, and every few seconds while running.
 """
 from __future__ import annotations
 
-import threading
+import json
 import time
 
 import numpy as np
@@ -26,24 +39,81 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt64
 
 from finger_core.errors import FingerError, InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
-from finger_ros.conversions import fill_wrench, named_arrays
+from finger_ros.conversions import named_arrays
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
-from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS, STATE_QOS
-from finger_ros.stage_node import READY_TOPIC
-from finger_ros.stamps import stamp_to_ns
+from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
+from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_SETTLE, READY_TOPIC,
+                                   StopSignals, TakeLoop, TakeLoopGroup, endpoints_complete,
+                                   parse_announcement, tune_gc)
 
 from .node_params import SimNodeParams
 from .watchdog import CommandWatchdog
 from .sim_config import SimConfig
 from .simulator import FingerSimulator
+
+
+#: /loop_ready as the simulator reads it: transient-local like its writers, but a history of
+#: 50 (depth 1 kept only the last of several announcements arriving between two spins).
+READY_READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Seconds the start condition must hold before lockstep starts (see ``_graph_ready``).
+_GRAPH_SETTLE = 0.5
+#: Longest wait (s) for peers' matches the ROS graph promises (a dead process's endpoints can
+#: stay in the graph until its lease expires: then start anyway, with a warning).
+_PEERS_SETTLE = 10.0
+#: Ring of state publication times (a power of two, >> any number of steps in flight).
+_RING = 4096
+#: Period of the running summary on /diagnostics (s).
+_STATS_PERIOD = 5.0
+
+
+class Histogram:
+    """Durations (ns) in 10 µs bins up to 100 ms (one overflow bin): fixed memory, O(1) add."""
+
+    BIN_NS = 10_000
+    BINS = 10_000
+
+    def __init__(self):
+        self.counts = [0] * (self.BINS + 1)
+        self.n = 0
+        self.max_ns = 0
+        self.sum_ns = 0
+
+    def add(self, ns: int) -> None:
+        if ns < 0:
+            ns = 0
+        i = ns // self.BIN_NS
+        self.counts[i if i < self.BINS else self.BINS] += 1
+        self.n += 1
+        self.sum_ns += ns
+        if ns > self.max_ns:
+            self.max_ns = ns
+
+    def percentile(self, p: float) -> float | None:
+        """Upper edge (ms) of the bin holding the p-th percentile; None if empty."""
+        if not self.n:
+            return None
+        want = max(1, int(np.ceil(p / 100.0 * self.n)))
+        acc = 0
+        for i, c in enumerate(self.counts):
+            acc += c
+            if acc >= want:
+                return round(min((i + 1) * self.BIN_NS, self.max_ns) / 1e6, 3)
+        return round(self.max_ns / 1e6, 3)  # pragma: no cover
+
+    def summary(self) -> dict:
+        return {'n': self.n, 'p50_ms': self.percentile(50), 'p99_ms': self.percentile(99),
+                'max_ms': round(self.max_ns / 1e6, 3),
+                'mean_ms': round(self.sum_ns / self.n / 1e6, 4) if self.n else None}
 
 
 class HandSimNode(Node):
@@ -61,13 +131,26 @@ class HandSimNode(Node):
         self._last_good = self._hold.copy()
         self._pending: dict[int, np.ndarray] = {}
         self._latest_cmd = self._hold.copy()
-        self._fresh_cmd = None
+        self._fresh_cmd = None      # realtime: newest command since the last period, or None
         self._watchdog = CommandWatchdog(p.watchdog)
+        self._latest_stamp = -1     # step of the newest command (realtime)
+        self._applied_stamp = -1    # step of the command applied last (realtime)
         self.done = False
         self.exit_code = 0
         self.published = 0
         self.missed_periods = 0
-        self._lock = threading.Lock()
+        self.periods = 0
+        self.superseded = 0         # realtime: commands replaced before any period applied them
+        self.commands = 0
+        self._pub_ns = [0] * _RING  # monotonic ns at which the state of step k was published
+        self._latency = Histogram()
+        self._lateness = Histogram()
+        self._interval = Histogram()
+        self._t_first = self._t_last = None
+        self._loop = None
+        self._stop = StopSignals()
+        self._matched_since = None
+        self._first_answered = self._delay <= 1
 
         self._pub_clock = self.create_publisher(Clock, '/clock', CLOCK_QOS)
         self._pub_joints = self.create_publisher(JointState, '/joint_states', STATE_QOS)
@@ -76,15 +159,12 @@ class HandSimNode(Node):
         self._pub_env = self.create_publisher(PoseStamped, '/environment_pose', STATE_QOS)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
         self._pub_missed = self.create_publisher(UInt64, '~/missed_periods', DIAGNOSTICS_QOS)
+        # served by the TakeLoop of spin(), never by the executor
         self._sub_cmd = self.create_subscription(JointState, '/tendon_commands', self._on_command,
-                                                 COMMAND_QOS)
+                                                 COMMAND_QOS, callback_group=TakeLoopGroup())
         self._ready_nodes: set[str] = set()
-        # depth > 1: the latched announcements of several nodes can arrive at once, and a
-        # depth-1 history would keep only the last of them
-        ready_qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
-                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_subscription(String, READY_TOPIC, lambda m: self._ready_nodes.add(m.data),
-                                 ready_qos)
+        self._announced: dict[str, dict[str, int]] = {}
+        self.create_subscription(String, READY_TOPIC, self._on_ready, READY_READER_QOS)
         # preallocated messages (filled in place each step)
         self._m_clock, self._m_joints, self._m_wrench = Clock(), JointState(), WrenchStamped()
         self._m_tendons, self._m_env = JointState(), PoseStamped()
@@ -116,8 +196,10 @@ class HandSimNode(Node):
             self.get_logger().warn(text)
 
     def _on_command(self, msg: JointState):
-        ns = stamp_to_ns(msg.header.stamp)
+        stamp = msg.header.stamp
+        ns = stamp.sec * 1_000_000_000 + stamp.nanosec
         j, rem = divmod(ns, self._dt_ns)
+        self.commands += 1
         try:
             if rem:
                 raise InputError(f'/tendon_commands: stamp {ns} ns is not on the control grid')
@@ -127,14 +209,19 @@ class HandSimNode(Node):
             self._warn(f'rejected: {exc}; holding the last good command')
             cmd = self._last_good
         if self._mode == 'realtime':
-            with self._lock:
-                self._latest_cmd = cmd
-                self._fresh_cmd = cmd
+            if j >= self._latest_stamp:
+                if self._latest_stamp > self._applied_stamp:
+                    self.superseded += 1
+                self._latest_cmd = self._fresh_cmd = cmd
+                self._latest_stamp = j
             return
         k = self.sim.state().k
         if j < k - self._delay + 1 or j > k:
             self._warn(f'/tendon_commands: unexpected stamp for step {j} (sim at step {k}); ignored')
             return
+        if j >= 0:
+            self._latency.add(time.monotonic_ns() - self._pub_ns[j & (_RING - 1)])
+        self._first_answered = True
         self._pending[j] = cmd
         self._advance()
 
@@ -143,15 +230,18 @@ class HandSimNode(Node):
         s = self.sim.state()
         stamp = self._m_joints.header.stamp
         stamp.sec, stamp.nanosec = divmod(s.k * self._dt_ns, 1_000_000_000)
-        self._m_clock.clock = stamp
-        self._pub_clock.publish(self._m_clock)
+        # the loop's inputs first (the controllers wait for them), then the monitoring topics
         m = self._m_joints
         m.position, m.velocity, m.effort = s.q.tolist(), s.qd.tolist(), s.effort.tolist()
         self._pub_joints.publish(m)
         w = self._m_wrench
         w.header.stamp = stamp
-        fill_wrench(w, s.wrench)
+        f, t = w.wrench.force, w.wrench.torque
+        f.x, f.y, f.z, t.x, t.y, t.z = s.wrench.tolist()
         self._pub_wrench.publish(w)
+        self._pub_ns[s.k & (_RING - 1)] = time.monotonic_ns()
+        self._m_clock.clock = stamp
+        self._pub_clock.publish(self._m_clock)
         t = self._m_tendons
         t.header.stamp = stamp
         t.position, t.effort = s.spool.tolist(), s.tension.tolist()
@@ -159,7 +249,7 @@ class HandSimNode(Node):
         e = self._m_env
         e.header.stamp = stamp
         pos, quat = e.pose.position, e.pose.orientation
-        pos.x, pos.y, pos.z, quat.w, quat.x, quat.y, quat.z = (float(v) for v in s.env_pose)
+        pos.x, pos.y, pos.z, quat.w, quat.x, quat.y, quat.z = s.env_pose.tolist()
         self._pub_env.publish(e)
         self.published += 1
         if s.slack.any() or s.overtension.any():
@@ -206,6 +296,13 @@ class HandSimNode(Node):
             k = self.sim.state().k
             need = k - self._delay + 1
             if need < 0:
+                if not self._first_answered:
+                    # Start-up handshake through the whole loop: state 0 goes round once
+                    # (re-sent on a stall like any step) before a second one is in flight,
+                    # so a node whose endpoints matched late (or a stale /loop_ready from a
+                    # previous run) costs one re-send, never a lost step. Only timing changes:
+                    # the hold command is applied either way.
+                    return
                 cmd = self._hold
             elif need in self._pending:
                 cmd = self._pending.pop(need)
@@ -224,90 +321,219 @@ class HandSimNode(Node):
         if not self.done:
             self.done = True
             self.exit_code = code
+            self._t_last = time.monotonic()
             self.get_logger().info(f'{why}; {self.published} states published')
+            self._report_stats(final=True)
+
+    # ---------------------------------------------------------------- instrumentation
+    def loop_stats(self) -> dict:
+        """Counters and latency summaries of the run so far (see the module docstring)."""
+        wall = ((self._t_last or time.monotonic()) - self._t_first) if self._t_first else 0.0
+        steps = self.sim.state().k
+        out = {'mode': self._mode, 'lockstep_delay': self._delay, 'steps': steps,
+               'states_published': self.published, 'commands_received': self.commands,
+               'wall_s': round(wall, 4), 'cpu_s': round(time.process_time(), 3),
+               'epoch_start': round(time.time() - (time.monotonic() - self._t_first), 3)
+               if self._t_first else None,
+               'epoch_end': round(time.time() - (time.monotonic() - self._t_last), 3)
+               if self._t_last else None,
+               'steps_per_s': round(steps / wall, 1) if wall > 0 else None,
+               'loop_latency': self._latency.summary()}
+        if self._mode == 'realtime':
+            out.update({'periods': self.periods, 'missed_periods': self.missed_periods,
+                        'missed_fraction': (self.missed_periods / (self.periods + self.missed_periods)
+                                            if self.periods else None),
+                        'superseded_commands': self.superseded,
+                        'start_lateness': self._lateness.summary(),
+                        'period_interval': self._interval.summary()})
+        if self._loop is not None:
+            out.update({'wakeups': self._loop.wakeups, 'taken': self._loop.taken})
+        return out
+
+    def _report_stats(self, final: bool = False):
+        stats = self.loop_stats()
+        if final:
+            self.get_logger().info('loop stats: ' + json.dumps(stats, sort_keys=True))
+        arr = DiagnosticArray()
+        arr.header.stamp = self._m_joints.header.stamp
+        values = []
+        for key, v in sorted(stats.items()):
+            if isinstance(v, dict):
+                values += [KeyValue(key=f'{key}.{k2}', value=str(v2)) for k2, v2 in sorted(v.items())]
+            else:
+                values.append(KeyValue(key=key, value=str(v)))
+        arr.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name='hand_sim_node: loop',
+                                       message='finished' if final else 'running',
+                                       hardware_id='tendon_finger', values=values)]
+        try:
+            self._pub_diag.publish(arr)
+        except Exception:  # noqa: BLE001 - context shutting down
+            pass
 
     # ---------------------------------------------------------------- start-up
+    def _on_ready(self, msg: String):
+        name, counts = parse_announcement(msg.data)
+        self._ready_nodes.add(name)
+        self._announced[name] = counts
+
+    def _unmatched_peers(self) -> list[str]:
+        """Controller topics whose announced matched subscriptions are fewer than the
+        subscriptions this node sees in the ROS graph (empty: every peer matched)."""
+        out = []
+        try:
+            for name, counts in self._announced.items():
+                for topic, n in counts.items():
+                    seen = len(self.get_subscriptions_info_by_topic(topic))
+                    if n < seen:
+                        out.append(f'{name} {topic} {n}/{seen}')
+        except Exception:  # noqa: BLE001 - a graph query failing only skips this check
+            return []
+        return out
+
     def _graph_ready(self) -> bool:
         """Own endpoints matched, and every node of ``wait_for_nodes`` announced on
-        /loop_ready that all of its loop endpoints are matched."""
+        /loop_ready that all of its loop endpoints are matched; then, for at most
+        ``READY_SETTLE`` s, until every state publisher has matched every subscription the
+        ROS graph shows, and every controller's announced matches cover the subscribers this
+        node sees on the controller's topics (a late match loses a subscriber's first steps)."""
         p = self._node_params.value
-        return (self._pub_joints.get_subscription_count() >= p.expected_state_subscribers
+        if not (self._pub_joints.get_subscription_count() >= p.expected_state_subscribers
                 and self._sub_cmd.get_publisher_count() >= 1
-                and {n for n in p.wait_for_nodes if n} <= self._ready_nodes)
+                and {n for n in p.wait_for_nodes if n} <= self._ready_nodes):
+            return False
+        now = time.monotonic()
+        if self._matched_since is None:
+            self._matched_since = now
+        waited = now - self._matched_since
+        if waited < _GRAPH_SETTLE:
+            # a short settle even when complete: the other participants' own matching (e.g.
+            # a late subscriber of a controller's output) finishes around the same time
+            return False
+        own = endpoints_complete(self, (self._pub_joints, self._pub_wrench, self._pub_clock,
+                                        self._pub_tendons, self._pub_env), (self._sub_cmd,))
+        peers = self._unmatched_peers()
+        if own and not peers:
+            return True
+        if waited >= _PEERS_SETTLE:
+            self.get_logger().warn(f'starting after {_PEERS_SETTLE} s although not every '
+                                   f'subscriber is matched yet (own endpoints complete: {own}; '
+                                   f'unmatched: {peers}): they may miss the first steps')
+            return True
+        return False
 
     def _wait_for_graph(self, executor) -> bool:
         p = self._node_params.value
-        deadline = time.monotonic() + p.start_timeout
-        while rclpy.ok(context=self.context) and not self._graph_ready():
-            if time.monotonic() > deadline:
-                self.get_logger().error(
-                    f'graph not up after {p.start_timeout} s: /joint_states has '
-                    f'{self._pub_joints.get_subscription_count()} subscribers, /tendon_commands '
-                    f'{self._sub_cmd.get_publisher_count()} publishers, ready nodes '
-                    f'{sorted(self._ready_nodes)} of {list(p.wait_for_nodes)}')
-                return False
+        start = time.monotonic()
+        deadline = start + p.start_timeout
+        next_note = start + 10.0
+        while rclpy.ok(context=self.context) and not self._stop.requested and not self._graph_ready():
+            now = time.monotonic()
+            if now > deadline or now > next_note:
+                text = (f'/joint_states has {self._pub_joints.get_subscription_count()} of '
+                        f'{p.expected_state_subscribers} subscribers, /tendon_commands '
+                        f'{self._sub_cmd.get_publisher_count()} publishers, ready nodes '
+                        f'{sorted(self._ready_nodes)} of {list(p.wait_for_nodes)}')
+                if now > deadline:
+                    self.get_logger().error(f'graph not up after {p.start_timeout} s: {text}')
+                    return False
+                self.get_logger().info(f'waiting for the graph: {text}')
+                next_note = now + 10.0
             executor.spin_once(timeout_sec=0.05)
         return True
 
     def spin(self):
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
-        if self._mode == 'lockstep':
-            if not self._wait_for_graph(executor):
-                self.exit_code = 1
-                return
-            self.get_logger().info('graph up: starting lockstep')
-            self._last_progress = time.monotonic()
-            self._publish_state()
-            self._advance()
-            while rclpy.ok(context=self.context) and not self.done:
-                executor.spin_once(timeout_sec=0.1)
-                if time.monotonic() - self._last_progress > self._node_params.value.stall_timeout:
-                    self._warn(f'no command for step {self.sim.state().k - self._delay + 1} after '
-                               f'{self._node_params.value.stall_timeout} s: re-sending state')
-                    self._last_progress = time.monotonic()
-                    self._publish_state()
-        else:
-            # started by the graph runner (wait_for_nodes set): start the clock once the
-            # controllers are up; started alone: run at once
-            if any(self._node_params.value.wait_for_nodes) and not self._wait_for_graph(executor):
-                self.exit_code = 1
-                return
-            thread = threading.Thread(target=self._realtime_loop, daemon=True)
-            thread.start()
-            while rclpy.ok(context=self.context) and not self.done:
-                executor.spin_once(timeout_sec=0.1)
-            self.done = True
-            thread.join(timeout=2.0)
-        executor.remove_node(self)
+        p = self._node_params.value
+        with StopSignals() as stop:
+            self._stop = stop
+            try:
+                if self._mode == 'lockstep' or any(n for n in p.wait_for_nodes):
+                    # realtime in a graph waits for it too, so the first states reach every node
+                    if not self._wait_for_graph(executor):
+                        if not stop.requested:
+                            self.exit_code = 1
+                        return
+                self._loop = TakeLoop(self, [(self._sub_cmd, self._on_command)])
+                tune_gc()
+                if self._mode == 'lockstep':
+                    self.get_logger().info('graph up: starting lockstep')
+                    self._lockstep_loop(executor)
+                else:
+                    self.get_logger().info('starting realtime')
+                    self._realtime_loop(executor)
+            finally:
+                if self._loop is not None:
+                    self._loop.destroy()
+                executor.remove_node(self)
 
-    def _realtime_loop(self):
-        try:
-            self._realtime_steps()
-        except Exception:  # noqa: BLE001
-            if rclpy.ok(context=self.context) and not self.done:
-                raise
-            # shutting down (SIGINT): the context went away under the loop
+    def _running(self) -> bool:
+        return not self.done and not self._stop.requested and self.context.ok()
 
-    def _realtime_steps(self):
-        period = self._dt_ns * 1e-9
+    def _lockstep_loop(self, executor):
+        loop = self._loop
+        self._t_first = self._last_progress = time.monotonic()
         self._publish_state()
-        t0 = time.monotonic()
+        self._advance()
+        last_housekeeping = last_stats = self._t_first
+        while self._running():
+            loop.wait(LOOP_WAIT_NS)
+            loop.take_all()
+            now = time.monotonic()
+            stall = self._node_params.value.stall_timeout
+            if now - self._last_progress > stall:
+                self._warn(f'no command for step {max(0, self.sim.state().k - self._delay + 1)} after '
+                           f'{stall} s: re-sending state')
+                self._last_progress = now
+                self._publish_state()
+            if now - last_housekeeping >= HOUSEKEEPING_PERIOD:
+                last_housekeeping = now
+                executor.spin_once(timeout_sec=0)
+                if now - last_stats >= _STATS_PERIOD:
+                    last_stats = now
+                    self._report_stats()
+
+    def _realtime_loop(self, executor):
+        """Absolute deadlines t0 + k·period: wait for commands until the deadline (the wait
+        set wakes on each), then apply the newest one, step and publish."""
+        loop = self._loop
+        period = self._dt_ns
+        mono = time.monotonic_ns
+        ring = _RING - 1
+        self._publish_state()
+        t0 = mono()
+        self._t_first = t0 / 1e9
+        last_start = None
+        last_housekeeping = last_stats = t0
+        hk_ns, stats_ns = int(HOUSEKEEPING_PERIOD * 1e9), int(_STATS_PERIOD * 1e9)
         k = 0
-        while not self.done and rclpy.ok(context=self.context):
+        while self._running():
             k += 1
             deadline = t0 + k * period
-            now = time.monotonic()
-            if now < deadline:
-                time.sleep(deadline - now)
-            elif now - deadline > period:
-                # a whole period was missed: count it, keep the absolute schedule
-                missed = int((now - deadline) / period)
+            now = mono()
+            while now < deadline:
+                loop.wait(deadline - now)
+                loop.take_all()
+                now = mono()
+            loop.take_all()  # a command that arrived with the deadline
+            late = now - deadline
+            if late > period:
+                # whole periods were missed: count them, keep the absolute schedule
+                missed = late // period
                 self.missed_periods += missed
                 k += missed
                 self._pub_missed.publish(UInt64(data=self.missed_periods))
-            with self._lock:
-                fresh, self._fresh_cmd = self._fresh_cmd, None
+            self.periods += 1
+            self._lateness.add(late)
+            if last_start is not None:
+                self._interval.add(now - last_start)
+            last_start = now
+            j = self._latest_stamp
+            if j != self._applied_stamp and j >= 0:
+                # state stamp -> the command derived from it is applied (now)
+                self._latency.add(now - self._pub_ns[j & ring])
+                self._applied_stamp = j
+            fresh, self._fresh_cmd = self._fresh_cmd, None
             state = self.sim.state()
             cmd = self._watchdog.update(state.t, state.q, fresh)
             if self._watchdog.events:
@@ -315,6 +541,13 @@ class HandSimNode(Node):
             if not self._step_with(cmd):
                 return
             self._publish_state()
+            if now - last_housekeeping >= hk_ns:
+                last_housekeeping = now
+                executor.spin_once(timeout_sec=0)
+                if now - last_stats >= stats_ns:
+                    last_stats = now
+                    self._report_stats()
+        self._t_last = mono() / 1e9
 
     def _report_watchdog(self, event):
         what, t = event
@@ -339,10 +572,15 @@ class HandSimNode(Node):
         # reliable delivery of the last messages before the process goes away
         for pub in (self._pub_clock, self._pub_joints, self._pub_wrench, self._pub_tendons,
                     self._pub_env, self._pub_diag):
+            if not self.context.ok():
+                break
             try:
                 pub.wait_for_all_acked(Duration(seconds=2.0))
             except Exception:  # context already shut down (SIGINT): nothing more to deliver
                 break
+        if not self.done:
+            self._t_last = time.monotonic()
+            self.get_logger().info('loop stats: ' + json.dumps(self.loop_stats(), sort_keys=True))
         self.get_logger().info(f'closing: {self.published} states, {self.missed_periods} missed periods')
 
 

@@ -95,7 +95,10 @@ def coupling_polycoef(lo: float = COUPLING_FIT_RANGE[0], hi: float = COUPLING_FI
 
 
 _ZERO1 = np.zeros(1)
+_ZERO2 = np.zeros(2)
 _ZERO4 = np.zeros(4)
+_TWO_PI = 2.0 * math.pi
+_new_object = object.__new__
 
 
 def _contiguous(idx) -> slice:
@@ -205,6 +208,7 @@ class FingerSimulator:
         d = self.data
         qs, vs, us = self._qslice, self._vslice, self._aslice
         self._warnings = d.warning.number
+        self._no_warnings = np.zeros_like(self._warnings).tobytes()
         self._v_q, self._v_qd = d.qpos[qs], d.qvel[vs]
         self._v_qall, self._v_qdall = d.qpos, d.qvel
         self._v_tau = d.qfrc_actuator[vs][:3]
@@ -319,6 +323,7 @@ class FingerSimulator:
         self.spring_stiffness = 1.0 / spring_compliance
         m.jnt_stiffness[self._env_spring_jnt] = self.spring_stiffness
         self._pre_over_k = self.pretension / td.stiffness
+        self._pre_over_k_list = self._pre_over_k.tolist()
         # sensor model
         s = c.sensor
         self._noise_std = np.asarray(s.noise_std, dtype=float)
@@ -328,6 +333,17 @@ class FingerSimulator:
                        if s.lowpass_cutoff > 0.0 else 1.0)
         self._ideal_sensor = not self._noisy and not np.any(self._bias) and self._alpha == 1.0
         self._split = ph.integrator != 'RK4'
+        # constants read every step (attribute chains through the config dataclasses are slow)
+        self._substeps = ph.substeps
+        self._dt = ph.control_dt
+        self._spool_travel = td.spool_travel
+        motor_torque(np.zeros(4), td.screw_pitch)  # validates the pitch (ConfigError)
+        self._pitch = td.screw_pitch
+        self._ten_stiffness, self._ten_damping = td.stiffness, td.damping
+        self._slack_threshold, self._max_tension = td.slack_threshold, td.max_tension
+        self._offsets = env.motion.offsets
+        self._static_env = env.motion.kind == 'static'
+        self._env_spring_dof = int(self._env_v[2])
 
     def _contact_compliance(self) -> float:
         """Static compliance (m/N) of MuJoCo's soft fingertip contact along its normal.
@@ -380,20 +396,26 @@ class FingerSimulator:
 
         Raises InputError for anything that is not 4 finite numbers; the previous command stays.
         """
-        try:
-            a = np.array(s, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f'spool command must be 4 finite numbers (m), got {s!r}') from None
-        if a.shape != (4,):
-            raise InputError(f'spool command must have shape (4,), got {a.shape}')
-        lo, hi = float(a.min()), float(a.max())
-        if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise InputError(f'spool command must be finite, got {a.tolist()}')
-        lim = self.config.tendons.spool_travel
-        if hi > lim or lo < -lim:
+        if type(s) is np.ndarray and s.shape == (4,) and s.dtype == np.float64:
+            vals = s.tolist()   # the common case (every control step): plain floats
+        else:
+            try:
+                a = np.array(s, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f'spool command must be 4 finite numbers (m), got {s!r}') from None
+            if a.shape != (4,):
+                raise InputError(f'spool command must have shape (4,), got {a.shape}')
+            vals = a.tolist()
+        isfinite = math.isfinite
+        if not (isfinite(vals[0]) and isfinite(vals[1]) and isfinite(vals[2]) and isfinite(vals[3])):
+            raise InputError(f'spool command must be finite, got {vals}')
+        lim = self._spool_travel
+        if max(vals) > lim or min(vals) < -lim:
+            a = np.array(vals)
             self._at_limit = np.abs(a) > lim
             a = np.clip(a, -lim, lim)
         else:
+            a = np.array(vals)
             self._at_limit = self._no_limit
         self._spool = a
 
@@ -423,8 +445,11 @@ class FingerSimulator:
         non-finite state; the simulator is then left as it is (never silently reset).
         """
         m, d = self.model, self.data
-        self._apply_command()
-        n = self.config.physics.substeps
+        # _apply_command(), inlined: this runs every control period
+        self._applied = self._spool
+        self._applied_at_limit = self._at_limit
+        self._v_ctrl[:] = self._spool
+        n = self._substeps
         if self._split:
             # mj_forward of the previous step() holds the position/velocity stage: finish it
             mujoco.mj_step2(m, d)
@@ -433,12 +458,13 @@ class FingerSimulator:
         else:
             mujoco.mj_step(m, d, nstep=n)
         self._k += 1
-        v_mount = float(self._v_env_v[0])
+        env_v = self._v_env_v
+        v_mount = float(env_v[0])
         self._pin_environment(self._k)
         # The cylinder hangs on env_spring below the carriage: re-pinning the carriage's normal
         # velocity must not teleport the cylinder's (a 0.1 m/s jump at a ramp's start kicked
         # the contact by ~2.4 N in one period); its absolute velocity changes only by forces.
-        self._v_qdall[self._env_v[2]] -= float(self._v_env_v[0]) - v_mount
+        self._v_qdall[self._env_spring_dof] -= float(env_v[0]) - v_mount
         mujoco.mj_forward(m, d)
         self._check()
         self._update_sensor()
@@ -470,16 +496,21 @@ class FingerSimulator:
 
     def _pin_environment(self, k: int):
         """Prescribed surface motion over [t_k, t_k+1]: pose at t_k, mean velocity of the period."""
-        dt = self.config.physics.control_dt
-        motion = self.config.environment.motion
-        n0, z0 = motion.offsets(k * dt)
-        n1, z1 = motion.offsets((k + 1) * dt)
+        if self._static_env:
+            # static surface: pose and velocity are zero at every step
+            self._v_env_q[:] = _ZERO2
+            self._v_env_v[:] = _ZERO2
+            return
+        dt = self._dt
+        offsets = self._offsets
+        n0, z0 = offsets(k * dt)
+        n1, z1 = offsets((k + 1) * dt)
         self._v_env_q[:] = (n0, z0)
         self._v_env_v[:] = ((n1 - n0) / dt, (z1 - z0) / dt)
 
     def _check(self):
         d = self.data
-        if self._warnings.any():
+        if self._warnings.tobytes() != self._no_warnings:
             texts = [f'{_WARNING_NAMES.get(i, str(i))} ({mujoco.mju_warningText(i, d.warning[i].lastinfo)})'
                      for i in np.flatnonzero(self._warnings)]
             raise SimulationInstabilityError(
@@ -542,26 +573,34 @@ class FingerSimulator:
         self._filtered = self._filtered + self._alpha * (raw - self._filtered)
 
     def _make_state(self) -> SimState:
-        td = self.config.tendons
-        # one float block, its slices are the state's (read-only) arrays
-        b = np.concatenate((self._v_q, self._v_qd, self._v_tau, _ZERO1, self._v_len, self._v_len,
-                            self._applied, self._v_frc, _ZERO4, self._filtered, self._wrench_true,
-                            self._v_tip, self._v_cyl_pos, self._v_cyl_quat, self._v_vel))
-        stretch, tension, vel = b[16:20], b[24:28], b[54:58]
-        stretch += self._pre_over_k
-        stretch += self._applied
-        np.negative(tension, out=tension)
-        b[28:32] = motor_torque(tension, td.screw_pitch)  # Eq. 4
-        vel *= td.damping
-        vel += td.stiffness * stretch  # now the elastic demand k δ + c δ̇
-        flags = np.empty(12, dtype=bool)
-        flags[0:4] = self._applied_at_limit
-        np.less(tension, td.slack_threshold, out=flags[4:8])
-        np.greater(vel, td.max_tension, out=flags[8:12])
+        # Plain floats for the (4,) tendon quantities (each numpy call on a (4,) array costs
+        # more than the arithmetic), then one float block whose read-only slices are the
+        # state's arrays. Same operations in the same order as the array form, so the same bits.
+        ln = self._v_len.tolist()
+        ap = self._applied.tolist()
+        pre = self._pre_over_k_list
+        ten = [-f for f in self._v_frc.tolist()]
+        st = [ln[i] + pre[i] + ap[i] for i in range(4)]   # δ = f_pre/k + s - Rᵀθ[:3]
+        pitch, c, kk = self._pitch, self._ten_damping, self._ten_stiffness
+        tq = [f * pitch / _TWO_PI for f in ten]            # Eq. 4: d f / 2π
+        dem = [v * c + kk * x for v, x in zip(self._v_vel.tolist(), st)]  # k δ + c δ̇
+        b = np.array(self._v_q.tolist() + self._v_qd.tolist() + self._v_tau.tolist() + [0.0]
+                     + ln + st + ap + ten + tq + self._filtered.tolist()
+                     + self._wrench_true.tolist() + self._v_tip.tolist()
+                     + self._v_cyl_pos.tolist() + self._v_cyl_quat.tolist())
+        thr, fmax = self._slack_threshold, self._max_tension
+        flags = np.array(self._applied_at_limit.tolist() + [f < thr for f in ten]
+                         + [x > fmax for x in dem], dtype=bool)
         b.flags.writeable = False  # views taken from here on are read-only too
         flags.flags.writeable = False
         k = self._k
-        return SimState(k, k * self.config.physics.control_dt, b[0:4], b[4:8], b[8:12], b[12:16],
-                        b[16:20], b[20:24], flags[0:4], b[24:28], b[28:32], flags[4:8], flags[8:12],
-                        b[32:38], b[38:44], bool(self._in_contact), bool(self._link_contact),
-                        b[44:47], b[47:54])
+        # SimState(...) without the frozen dataclass __init__ (19 object.__setattr__ calls):
+        # the instance is the same frozen SimState, built by filling its __dict__
+        state = _new_object(SimState)
+        state.__dict__.update(
+            k=k, t=k * self._dt, q=b[0:4], qd=b[4:8], effort=b[8:12], tendon_length=b[12:16],
+            tendon_stretch=b[16:20], spool=b[20:24], spool_at_limit=flags[0:4], tension=b[24:28],
+            motor_torque=b[28:32], slack=flags[4:8], overtension=flags[8:12], wrench=b[32:38],
+            wrench_true=b[38:44], in_contact=bool(self._in_contact),
+            link_contact=bool(self._link_contact), fingertip=b[44:47], env_pose=b[47:54])
+        return state

@@ -116,6 +116,11 @@ class IKSolver:
         self.params = params
         self.finger = finger
         self._g, self._c = finger.geometry, finger.coupling
+        g = self._g
+        self._L = (g.L0, g.L1, g.L2, g.L3, g.L4)
+        self._newton = params.method == 'newton'
+        self._lim = (params.lower, params.upper)
+        self._t4_memo = (None, None)
         self.reset()
 
     def reset(self, seed=None) -> None:
@@ -130,16 +135,22 @@ class IKSolver:
         ``seed`` (3,) or (4,) rad overrides the warm start. Non-finite or wrong-shape ``x``
         or ``seed`` raise InputError; an unreachable ``x`` gives status CLAMPED.
         """
-        try:
-            xa = np.asarray(x, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f'x: not a numeric array: {x!r}') from None
-        if xa.shape != (3,) or not np.all(np.isfinite(xa)):
-            raise InputError(f'x: expected a finite (3,) position in m, got {xa!r}')
-        start = self._seed(seed) if seed is not None else list(self._prev)
-        tx, ty, tz = float(xa[0]), float(xa[1]), float(xa[2])
+        if type(x) is np.ndarray and x.shape == (3,) and x.dtype == np.float64:
+            tx, ty, tz = x.tolist()   # the common case (every control step): plain floats
+            if not (math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
+                raise InputError(f'x: expected a finite (3,) position in m, got {x!r}')
+            xa = x
+        else:
+            try:
+                xa = np.asarray(x, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f'x: not a numeric array: {x!r}') from None
+            if xa.shape != (3,) or not np.all(np.isfinite(xa)):
+                raise InputError(f'x: expected a finite (3,) position in m, got {xa!r}')
+            tx, ty, tz = float(xa[0]), float(xa[1]), float(xa[2])
+        start = self._seed(seed) if seed is not None else self._prev
         th1 = self._theta1(ty, tz, start[0])
-        if self.params.method == 'newton':
+        if self._newton:
             th, it, res = self._planar_newton(tx, ty, tz, th1, start[1], start[2])
         else:
             th, it = self._planar_scipy(tx, ty, tz, th1, start[1], start[2])
@@ -152,7 +163,7 @@ class IKSolver:
             if res <= self.params.tolerance:
                 status = IKStatus.OK
         self._prev = list(th)
-        theta = np.array([th[0], th[1], th[2], theta4_from_theta3(th[2], self._c)])
+        theta = np.array([th[0], th[1], th[2], self._theta4(th[2])])
         return IKResult(theta, status, res, it)
 
     # -- pieces -------------------------------------------------------------------------
@@ -185,18 +196,41 @@ class IKSolver:
                 best, best_cost = cc, cost
         return best
 
+    def _theta4(self, th3: float) -> float:
+        """θ4 = f(θ3) (Eq. 17, finger_core), remembering the last value: the Newton loop, the
+        residual and the result ask for the same θ3 several times per solve."""
+        last, t4 = self._t4_memo
+        if th3 != last:
+            t4 = theta4_from_theta3(th3, self._c)
+            self._t4_memo = (th3, t4)
+        return t4
+
     def _planar_fk(self, th2: float, th3: float):
-        """Planar reach (vx, vy) m of Eq. 12 at θ1 = 0, θ4 = f(θ3) (Eq. 17)."""
-        p = forward_kinematics((0.0, th2, th3, theta4_from_theta3(th3, self._c)), self._g)
-        return float(p[0]), float(p[1]) - self._g.L0
+        """Planar reach (vx, vy) m of Eq. 12 at θ1 = 0, θ4 = f(θ3) (Eq. 17).
+
+        The closed form of ``finger_core.kinematics.forward_kinematics`` written out in plain
+        floats with the same operations in the same order (the same bits, ~5x faster)."""
+        L0, L1, L2, L3, L4 = self._L
+        a3 = th2 + th3
+        a4 = a3 + self._theta4(th3)
+        vx = -(L2 * math.sin(th2) + L3 * math.sin(a3) + L4 * math.sin(a4))
+        vy = L1 + L2 * math.cos(th2) + L3 * math.cos(a3) + L4 * math.cos(a4)
+        # forward_kinematics gives y = L0 + vy cos 0; the planar reach is y - L0
+        return vx, (L0 + vy) - L0
 
     def _planar_jac(self, th2: float, th3: float):
         """2x2 Jacobian of the planar reach w.r.t. (θ2, θ3) with θ4 = f(θ3): the chain rule
-        on finger_core's ∂X/∂θ (Eq. 12) and dθ4/dθ3 (Eq. 17), i.e. its coupled Jacobian."""
-        j = jacobian((0.0, th2, th3, theta4_from_theta3(th3, self._c)), self._g)
+        on finger_core's ∂X/∂θ (Eq. 12) and dθ4/dθ3 (Eq. 17), i.e. its coupled Jacobian
+        (``finger_core.kinematics.jacobian`` at θ1 = 0 written out in plain floats, the same
+        operations in the same order)."""
+        _, _, L2, L3, L4 = self._L
+        a3 = th2 + th3
+        a4 = a3 + self._theta4(th3)
+        c2, c3, c4 = L2 * math.cos(th2), L3 * math.cos(a3), L4 * math.cos(a4)
+        s2, s3, s4 = L2 * math.sin(th2), L3 * math.sin(a3), L4 * math.sin(a4)
         k = dtheta4_dtheta3(th3, self._c)
-        return (float(j[0, 1]), float(j[0, 2] + j[0, 3] * k),
-                float(j[1, 1]), float(j[1, 2] + j[1, 3] * k))
+        return (-(c2 + c3 + c4), -(c3 + c4) + -c4 * k,
+                -(s2 + s3 + s4), -(s3 + s4) + -s4 * k)
 
     def _planar_newton(self, tx, ty, tz, th1, th2, th3):
         """Damped Newton on (θ2, θ3): vx = x, vy = (y - L0) cos θ1 + z sin θ1 (Eq. 12).
@@ -206,9 +240,11 @@ class IKSolver:
         Returns ([θ1, θ2, θ3], iterations, |FK - x| m).
         """
         p = self.params
-        (lo2, lo3), (hi2, hi3) = p.lower[1:], p.upper[1:]
+        lower, upper = self._lim
+        lo2, lo3, hi2, hi3 = lower[1], lower[2], upper[1], upper[2]
+        max_step, max_it = p.max_step, p.max_iterations
         c1, s1 = math.cos(th1), math.sin(th1)
-        a0, b0 = ty - self._g.L0, tz
+        a0, b0 = ty - self._L[0], tz
         px, py = tx, a0 * c1 + b0 * s1
         perp2 = (-a0 * s1 + b0 * c1) ** 2    # out-of-plane part of |FK - x|² (0 unless clamped)
         vx, vy = self._planar_fk(th2, th3)
@@ -218,7 +254,7 @@ class IKSolver:
         fresh = True
         mu = 0.0
         it = 0
-        while it < p.max_iterations and r2 > _EXACT * _EXACT:
+        while it < max_it and r2 > _EXACT * _EXACT:
             it += 1
             g1, g2 = -(a * rx + c * ry), -(b * rx + d * ry)     # -Jᵀ r
             h11, h12, h22 = a * a + c * c, a * b + c * d, b * b + d * d
@@ -230,8 +266,8 @@ class IKSolver:
             d2 = (m22 * g1 - h12 * g2) / det
             d3 = (m11 * g2 - h12 * g1) / det
             n = math.hypot(d2, d3)
-            if n > p.max_step:
-                d2, d3 = d2 * p.max_step / n, d3 * p.max_step / n
+            if n > max_step:
+                d2, d3 = d2 * max_step / n, d3 * max_step / n
             n2, n3 = _clip(th2 + d2, lo2, hi2), _clip(th3 + d3, lo3, hi3)
             if abs(n2 - th2) + abs(n3 - th3) < _STALL:
                 break
@@ -285,8 +321,15 @@ class IKSolver:
         return [th1, float(sol.x[0]), float(sol.x[1])], int(sol.nfev)
 
     def _residual(self, th, tx, ty, tz) -> float:
-        f = coupled_forward_kinematics(th, self._g, self._c)
-        return math.sqrt((f[0] - tx) ** 2 + (f[1] - ty) ** 2 + (f[2] - tz) ** 2)
+        """|FK(θ) - x| m, θ4 coupled: finger_core's coupled forward kinematics in plain floats."""
+        L0, L1, L2, L3, L4 = self._L
+        t1, t2, t3 = float(th[0]), float(th[1]), float(th[2])
+        a3 = t2 + t3
+        a4 = a3 + self._theta4(t3)
+        vx = -(L2 * math.sin(t2) + L3 * math.sin(a3) + L4 * math.sin(a4))
+        vy = L1 + L2 * math.cos(t2) + L3 * math.cos(a3) + L4 * math.cos(a4)
+        ex, ey, ez = vx - tx, (L0 + vy * math.cos(t1)) - ty, vy * math.sin(t1) - tz
+        return math.sqrt(ex * ex + ey * ey + ez * ez)
 
     def _nearest(self, th, start, xa):
         """Nearest reachable point: min |FK(θ) - x|² over the joint box.

@@ -15,7 +15,7 @@ from sensor_msgs.msg import JointState
 
 from finger_core.errors import InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES
-from finger_ros.conversions import fill_point, named_arrays, wrench_to_array
+from finger_ros.conversions import force_to_array, named_arrays
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import LATCHED_QOS, STATE_QOS
@@ -36,7 +36,7 @@ def _joints(msg, topic):
 def _force(msg, topic):
     if msg.header.frame_id not in ('', BASE_FRAME):
         raise InputError(f'{topic}: frame {msg.header.frame_id!r} is not {BASE_FRAME!r}')
-    return wrench_to_array(msg, topic)[:3]
+    return force_to_array(msg, topic)
 
 
 class ImpedanceControllerNode(StageNode):
@@ -51,7 +51,8 @@ class ImpedanceControllerNode(StageNode):
         self._pub_xd = self.create_publisher(PointStamped, '/fingertip_desired', STATE_QOS)
         self._pub_thd = self.create_publisher(JointState, '/joint_desired', STATE_QOS)
         self._pub_state = self.create_publisher(JointState, '~/adaptive_state', STATE_QOS)
-        self.add_input(JointState, '/joint_states', _joints)
+        # the simulator publishes /joint_states, then /fingertip_wrench: wake on the second
+        self.add_input(JointState, '/joint_states', _joints, wake=False)
         self.add_input(WrenchStamped, '/fingertip_wrench', _force)
         self.create_subscription(WrenchStamped, '/desired_wrench', self._on_desired, LATCHED_QOS)
         self._m_xr, self._m_xd, self._m_thd, self._m_state = (PointStamped(), PointStamped(),
@@ -59,6 +60,7 @@ class ImpedanceControllerNode(StageNode):
         for m in (self._m_xr, self._m_xd, self._m_thd, self._m_state):
             m.header.frame_id = BASE_FRAME
         self._m_thd.name = list(JOINT_NAMES)
+        self._state_layout = None
         self._last = None
         self.get_logger().info(f'force law {self._params.value.controller!r}, '
                                f'Fd = {list(self._params.value.desired_force)} N')
@@ -87,19 +89,30 @@ class ImpedanceControllerNode(StageNode):
         sec, nsec = divmod(ns, 1_000_000_000)
         for m in (self._m_xr, self._m_xd, self._m_thd, self._m_state):
             m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
-        self._pub_xr.publish(fill_point(self._m_xr, out.xr))
-        self._pub_xd.publish(fill_point(self._m_xd, out.xd))
+        # Xr first: the IK solver waits for it; the monitoring topics follow
+        p = self._m_xr.point
+        p.x, p.y, p.z = out.xr.tolist()
+        self._pub_xr.publish(self._m_xr)
+        p = self._m_xd.point
+        p.x, p.y, p.z = out.xd.tolist()
+        self._pub_xd.publish(self._m_xd)
         self._m_thd.position = out.theta_d.tolist()
         self._pub_thd.publish(self._m_thd)
-        names, values = ['fd_x', 'fd_y', 'fd_z'], self.stage.fd.tolist()
-        for key, v in out.state.items():
-            v = np.atleast_1d(v)
-            if v.size == 3:
-                names += [f'{key}_{a}' for a in AXES]
-            else:
-                names += [key] if v.size == 1 else [f'{key}_{i}' for i in range(v.size)]
-            values += v.tolist()
-        self._m_state.name = names
+        state = out.state
+        layout = tuple((key, np.size(v)) for key, v in state.items())
+        if layout != self._state_layout:
+            # the entry names depend only on the law's keys and sizes: built once per law
+            names = ['fd_x', 'fd_y', 'fd_z']
+            for key, size in layout:
+                if size == 3:
+                    names += [f'{key}_{a}' for a in AXES]
+                else:
+                    names += [key] if size == 1 else [f'{key}_{i}' for i in range(size)]
+            self._m_state.name = names
+            self._state_layout = layout
+        values = self.stage.fd.tolist()
+        for v in state.values():
+            values += np.atleast_1d(v).tolist()
         self._m_state.position = values
         self._pub_state.publish(self._m_state)
 

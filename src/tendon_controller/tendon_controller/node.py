@@ -33,7 +33,8 @@ class TendonControllerNode(StageNode):
         self.controller = TendonPositionController(self._params.value)
         self._pub = self.create_loop_publisher(JointState, '/tendon_commands', COMMAND_QOS)
         self.add_input(JointState, '/joint_reference', _joints)
-        self.add_input(JointState, '/joint_states', _joints)
+        # /joint_states of a step always precedes the /joint_reference computed from it
+        self.add_input(JointState, '/joint_states', _joints, wake=False)
         self._msg = JointState()
         self._msg.name = list(TENDON_NAMES)
         self._last = None

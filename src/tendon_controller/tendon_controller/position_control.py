@@ -70,6 +70,19 @@ def _joints(v, name: str) -> np.ndarray:
     return a
 
 
+_NO_SAT = np.zeros(4, dtype=bool)
+_NO_SAT.flags.writeable = False
+
+
+def _joints_fast(v, name: str) -> np.ndarray:
+    """``_joints`` with a fast path for what the loop passes: a float64 (4,) array."""
+    if type(v) is np.ndarray and v.shape == (4,) and v.dtype == np.float64:
+        a, b, c, d = v.tolist()
+        if math.isfinite(a) and math.isfinite(b) and math.isfinite(c) and math.isfinite(d):
+            return v
+    return _joints(v, name)
+
+
 class TendonPositionController:
     """Eq. 18 with spool travel/rate limits and an optional stretch correction.
 
@@ -98,28 +111,50 @@ class TendonPositionController:
         Non-finite or wrong-shape input raises InputError (state unchanged); the output is
         always finite and within the travel limit.
         """
-        tr = _joints(theta_r, 'theta_r')
-        te = _joints(theta_e, 'theta_e')
-        try:
-            dt = float(dt)
-        except (TypeError, ValueError):
-            raise InputError(f'dt: not a number: {dt!r}') from None
+        tr = _joints_fast(theta_r, 'theta_r')
+        te = _joints_fast(theta_e, 'theta_e')
+        if type(dt) is not float:
+            try:
+                dt = float(dt)
+            except (TypeError, ValueError):
+                raise InputError(f'dt: not a number: {dt!r}') from None
         if not (math.isfinite(dt) and dt > 0.0):
             raise InputError(f'dt: must be finite and > 0 s, got {dt!r}')
         if self._s is None:
             self.reset(te)
         p = self.params
-        err = (tr - te)[:3]
-        integral = self._int + dt * p.ki * err if p.ki > 0.0 else self._int
-        integral = np.clip(integral, -p.integral_limit, p.integral_limit)
-        corr = p.kp * err + integral
-        s_ff = tendon_displacement(self.R, tr)                      # Rᵀ θr (Eq. 18 + hold)
-        s_cmd = s_ff + tendon_displacement(self.R, corr) if (p.kp or p.ki) else s_ff
-        s_lim = np.clip(s_cmd, -p.travel_limit, p.travel_limit)
-        dmax = p.rate_limit * dt
-        s_out = np.clip(s_lim, self._s - dmax, self._s + dmax)
-        self._sat = s_out != s_cmd
-        if not self._sat.any():
+        s_ff = self.R.T @ tr[:3]                                    # Rᵀ θr (Eq. 18 + hold)
+        if p.kp or p.ki:
+            err = (tr - te)[:3]
+            integral = self._int + dt * p.ki * err if p.ki > 0.0 else self._int
+            integral = np.clip(integral, -p.integral_limit, p.integral_limit)
+            corr = p.kp * err + integral
+            s_cmd = s_ff + tendon_displacement(self.R, corr)
+        else:
+            # no correction: the integral stays what it is (clipped, as np.clip would)
+            integral = None
+            s_cmd = s_ff
+        # travel clip, then rate clip around the previous command: plain floats (np.clip of
+        # (4,) arrays costs microseconds; min/max give the same values)
+        lim, dmax = p.travel_limit, p.rate_limit * dt
+        cmd = s_cmd.tolist()
+        out = []
+        sat = False
+        for c, prev in zip(cmd, self._s.tolist()):
+            v = -lim if c < -lim else lim if c > lim else c
+            lo, hi = prev - dmax, prev + dmax
+            v = lo if v < lo else hi if v > hi else v
+            sat = sat or v != c
+            out.append(v)
+        s_out = np.array(out)
+        self._sat = s_out != s_cmd if sat else _NO_SAT
+        if not sat:
+            if integral is None:
+                lim_i = p.integral_limit
+                if float(np.abs(self._int).max()) > lim_i:
+                    integral = np.clip(self._int, -lim_i, lim_i)
+                else:
+                    integral = self._int
             self._int = integral                                    # anti-windup: freeze if limited
         self._s = s_out
         return s_out.copy()
