@@ -66,8 +66,9 @@ from std_msgs.msg import String  # noqa: E402
 
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES  # noqa: E402
 from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS, STATE_QOS  # noqa: E402
-from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_TOPIC, TakeLoop,  # noqa: E402
-                                   StopSignals, TakeLoopGroup, tune_gc)
+from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_READER_QOS,  # noqa: E402
+                                   READY_TOPIC, Histogram, StopSignals, TakeLoop, TakeLoopGroup,
+                                   tune_gc)
 
 #: Names of the adaptive law's monitoring entries (the size of the real ~/adaptive_state).
 ADAPTIVE_ENTRIES = tuple(f'{k}_{a}' for k in ('fd', 'e', 'offset') for a in 'xyz') + ('contact', 'active') + \
@@ -248,7 +249,6 @@ class SimRelay(Node):
 
     def __init__(self, mode: str, delay: int, steps: int, wait_for: list[str], subscribers: int):
         super().__init__('hand_sim_node')
-        from hand_sim_node.node import Histogram
         self.mode, self.delay, self.steps = mode, delay, steps
         self.wait_for, self.subscribers = set(wait_for), subscribers
         self._clock = self.create_publisher(Clock, '/clock', CLOCK_QOS)
@@ -260,7 +260,6 @@ class SimRelay(Node):
         self._cmd = self.create_subscription(JointState, '/tendon_commands', self._on_cmd, COMMAND_QOS,
                                              callback_group=TakeLoopGroup())
         self._ready: set[str] = set()
-        from hand_sim_node.node import READY_READER_QOS
         self.create_subscription(String, READY_TOPIC, lambda m: self._ready.add(m.data.split()[0]),
                                  READY_READER_QOS)
         self._m_js, self._m_w, self._m_ts, self._m_env, self._m_clock = (
@@ -739,7 +738,7 @@ def _ros_env(domain: int) -> dict:
 def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: float, domain: int,
                        work: str, log=print) -> dict:
     """The real graph (GraphRunner: the four nodes + recorder), sampled while it runs."""
-    from .graph import GraphRunner
+    from .graph import GraphError, GraphRunner
     from .scenario import load_scenario
     overrides = {'duration': duration, 'lockstep_delay': delay, 'hand_sim_node': {'mode': mode}}
     sc = load_scenario(scenario_name, overrides)
@@ -757,7 +756,13 @@ def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: floa
     code = 1
     sampler.start()
     try:
-        runner.start()
+        try:
+            runner.start()
+        except GraphError as exc:
+            # the runner's probe can be slow to discover a busy graph: go on if the nodes run
+            log(f'  (graph runner: {exc}; supervising anyway)')
+            if runner.dead():
+                raise
         code = runner.supervise()
     finally:
         runner.stop()

@@ -19,6 +19,7 @@ timer, ``/desired_wrench``) a few times a second and whenever the loop is idle.
 from __future__ import annotations
 
 import gc
+import math
 import signal
 import threading
 import time
@@ -28,6 +29,7 @@ from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import uninstall_signal_handlers
 from std_msgs.msg import String
 
@@ -208,6 +210,65 @@ class TakeLoop:
             ws.clear_entities()
             ws.destroy_when_not_in_use()
         self._subs, self._entries = [], []
+
+
+#: /loop_ready as the simulator reads it: transient-local like its writers, but a history of
+#: 50 (depth 1 kept only the last of several announcements arriving between two spins).
+READY_READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+class Histogram:
+    """Durations (ns), fixed memory, O(1) add: 10 µs bins up to 10 ms, 1 ms bins up to 1 s,
+    one overflow bin (a percentile that falls there is reported as the maximum)."""
+
+    FINE_NS, FINE = 10_000, 1_000          # 0 .. 10 ms
+    COARSE_NS, COARSE = 1_000_000, 990     # 10 ms .. 1 s
+
+    def __init__(self):
+        self.counts = [0] * (self.FINE + self.COARSE + 1)
+        self.n = 0
+        self.max_ns = 0
+        self.sum_ns = 0
+
+    def add(self, ns: int) -> None:
+        if ns < 0:
+            ns = 0
+        if ns < 10_000_000:
+            i = ns // 10_000
+        else:
+            i = 1_000 + (ns - 10_000_000) // 1_000_000
+            if i > 1_990:
+                i = 1_990
+        self.counts[i] += 1
+        self.n += 1
+        self.sum_ns += ns
+        if ns > self.max_ns:
+            self.max_ns = ns
+
+    def _upper_ns(self, i: int) -> int:
+        if i < self.FINE:
+            return (i + 1) * self.FINE_NS
+        if i < self.FINE + self.COARSE:
+            return self.FINE * self.FINE_NS + (i - self.FINE + 1) * self.COARSE_NS
+        return self.max_ns
+
+    def percentile(self, p: float) -> float | None:
+        """Upper edge (ms) of the bin holding the p-th percentile; None if empty."""
+        if not self.n:
+            return None
+        want = max(1, math.ceil(p / 100.0 * self.n))
+        acc = 0
+        for i, c in enumerate(self.counts):
+            acc += c
+            if acc >= want:
+                return round(min(self._upper_ns(i), self.max_ns) / 1e6, 3)
+        return round(self.max_ns / 1e6, 3)  # pragma: no cover
+
+    def summary(self) -> dict:
+        return {'n': self.n, 'p50_ms': self.percentile(50), 'p99_ms': self.percentile(99),
+                'max_ms': round(self.max_ns / 1e6, 3),
+                'mean_ms': round(self.sum_ns / self.n / 1e6, 4) if self.n else None}
 
 
 class StageNode(Node):

@@ -39,7 +39,6 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt64
@@ -51,8 +50,8 @@ from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
 from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_SETTLE, READY_TOPIC,
-                                   StopSignals, TakeLoop, TakeLoopGroup, endpoints_complete,
-                                   parse_announcement, tune_gc)
+                                   READY_READER_QOS, Histogram, StopSignals, TakeLoop,
+                                   TakeLoopGroup, endpoints_complete, parse_announcement, tune_gc)
 
 from .node_params import SimNodeParams
 from .watchdog import CommandWatchdog
@@ -60,11 +59,6 @@ from .sim_config import SimConfig
 from .simulator import FingerSimulator
 
 
-#: /loop_ready as the simulator reads it: transient-local like its writers, but a history of
-#: 50 (depth 1 kept only the last of several announcements arriving between two spins).
-READY_READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
-                              reliability=ReliabilityPolicy.RELIABLE,
-                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: Seconds the start condition must hold before lockstep starts (see ``_graph_ready``).
 _GRAPH_SETTLE = 0.5
 #: Longest wait (s) for peers' matches the ROS graph promises (a dead process's endpoints can
@@ -74,46 +68,6 @@ _PEERS_SETTLE = 10.0
 _RING = 4096
 #: Period of the running summary on /diagnostics (s).
 _STATS_PERIOD = 5.0
-
-
-class Histogram:
-    """Durations (ns) in 10 µs bins up to 100 ms (one overflow bin): fixed memory, O(1) add."""
-
-    BIN_NS = 10_000
-    BINS = 10_000
-
-    def __init__(self):
-        self.counts = [0] * (self.BINS + 1)
-        self.n = 0
-        self.max_ns = 0
-        self.sum_ns = 0
-
-    def add(self, ns: int) -> None:
-        if ns < 0:
-            ns = 0
-        i = ns // self.BIN_NS
-        self.counts[i if i < self.BINS else self.BINS] += 1
-        self.n += 1
-        self.sum_ns += ns
-        if ns > self.max_ns:
-            self.max_ns = ns
-
-    def percentile(self, p: float) -> float | None:
-        """Upper edge (ms) of the bin holding the p-th percentile; None if empty."""
-        if not self.n:
-            return None
-        want = max(1, int(np.ceil(p / 100.0 * self.n)))
-        acc = 0
-        for i, c in enumerate(self.counts):
-            acc += c
-            if acc >= want:
-                return round(min((i + 1) * self.BIN_NS, self.max_ns) / 1e6, 3)
-        return round(self.max_ns / 1e6, 3)  # pragma: no cover
-
-    def summary(self) -> dict:
-        return {'n': self.n, 'p50_ms': self.percentile(50), 'p99_ms': self.percentile(99),
-                'max_ms': round(self.max_ns / 1e6, 3),
-                'mean_ms': round(self.sum_ns / self.n / 1e6, 4) if self.n else None}
 
 
 class HandSimNode(Node):

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from scipy.optimize import linprog
 
 from finger_core.coupling import theta4_from_theta3
 from finger_core.errors import ConfigError, InputError, SimulationInstabilityError
@@ -79,6 +78,7 @@ def coupling_polycoef(lo: float = COUPLING_FIT_RANGE[0], hi: float = COUPLING_FI
     maximum absolute fit error (rad) over the samples. A least-squares fit
     (``finger_core.coupling.fit_polynomial``) has 7.1e-4 rad over [-1.6, 0]; this one 3.0e-4.
     """
+    from scipy.optimize import linprog  # lazily: only this start-up fit needs scipy
     x = np.linspace(lo, hi, samples)
     y = np.array([theta4_from_theta3(t, params) for t in x])
     v = np.vander(x, 5, increasing=True)

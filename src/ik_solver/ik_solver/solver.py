@@ -30,7 +30,7 @@ from finger_core.errors import ConfigError, InputError
 from finger_core.geometry import Finger
 from finger_core.kinematics import (coupled_forward_kinematics, coupled_jacobian,
                                     forward_kinematics, jacobian)
-from scipy.optimize import least_squares
+
 
 METHODS = ('newton', 'scipy')
 _EXACT = 1e-13     # m: residual at which the iterations stop
@@ -311,6 +311,7 @@ class IKSolver:
 
     def _planar_scipy(self, tx, ty, tz, th1, th2, th3):
         """Eqs. 14-16 (θ4 = f(θ3), Eq. 17) for (θ2, θ3) by scipy least_squares, warm-started."""
+        from scipy.optimize import least_squares  # lazily: ~45 MB of RSS the fast path never needs
         p = self.params
         q1 = tx
         q2 = ty * math.cos(th1) + tz * math.sin(th1) - self._g.L0 * math.cos(th1)
@@ -347,6 +348,7 @@ class IKSolver:
             starts.append(s1)
         for x0 in starts:
             if p.method == 'scipy':
+                from scipy.optimize import least_squares
                 sol = least_squares(
                     lambda v: coupled_forward_kinematics(v, self._g, self._c) - xa, x0,
                     jac=lambda v: coupled_jacobian(v, self._g, self._c), bounds=(lo, hi),
