@@ -1085,8 +1085,8 @@ def main(argv=None) -> int:
     ap.add_argument('--lockstep-repeats', type=int, default=2)
     ap.add_argument('--realtime-duration', type=float, default=60.0)
     ap.add_argument('--realtime-baseline-duration', type=float, default=20.0)
-    ap.add_argument('--domain', type=int, default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 187)),
-                    help='ROS_DOMAIN_ID of the graph runs (default 187, or $BENCH_ROS_DOMAIN_ID)')
+    ap.add_argument('--domain', type=int, default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 101)),
+                    help='ROS_DOMAIN_ID of the graph runs (default 101, or $BENCH_ROS_DOMAIN_ID)')
     ap.add_argument('--out', default=None, help='markdown file to update (default BENCHMARKS.md at the project root)')
     ap.add_argument('--json', default=None, help='also write every figure as JSON here')
     ap.add_argument('--no-write', action='store_true', help='print only')
