@@ -4,7 +4,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import linprog
 
 from .errors import ConfigError
 from .geometry import TendonRadii
@@ -76,7 +75,12 @@ def nullspace_pretension(R: np.ndarray, f_min: float) -> np.ndarray:
 
 
 def min_tensions_for_torque(R: np.ndarray, tau, f_min: float) -> np.ndarray:
-    """Smallest-sum tensions f ≥ f_min (4,) N with R f = τ (3,) N·m (linear programme, scipy)."""
+    """Smallest-sum tensions f ≥ f_min (4,) N with R f = τ (3,) N·m (linear programme, scipy).
+
+    scipy is imported here, not at module level: ``import scipy.optimize`` costs ~47 MB of
+    RSS, and every node process imports this module while none calls this function.
+    """
+    from scipy.optimize import linprog
     res = linprog(np.ones(4), A_eq=R, b_eq=np.asarray(tau, dtype=float),
                   bounds=[(f_min, None)] * 4, method='highs')
     if not res.success:
