@@ -3,8 +3,10 @@
 ``FingerSimulator`` is the only code of the project that touches ``MjModel``/``MjData``.
 It loads ``models/scene.xml`` (the finger of ``models/finger.xml`` plus the spring-mounted
 cylinder), checks that the model's kinematics, tendon routing and coupling are the ones of
-``finger_core`` (Eq. 12, Eq. 3, Eq. 17), writes the configured physical values into the
-model (``sim_config.SimConfig``), and advances it one control period at a time:
+``finger_core`` (Eq. 12, Eq. 3, Eq. 17; the coupling against the stored fit of
+``models/dip_coupling_fit.yaml``, without solving its linear programme: see
+``check_coupling_fit``), writes the configured physical values into the model
+(``sim_config.SimConfig``), and advances it one control period at a time:
 
 * ``set_spool_command(s)``: spool (lead-screw carriage) positions s (4,) m, held constant
   over the period (zero-order hold); the carriage is ideal: its position is the command.
@@ -27,6 +29,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from finger_core.config import load_yaml
 from finger_core.coupling import theta4_from_theta3
 from finger_core.errors import ConfigError, InputError, SimulationInstabilityError
 from finger_core.geometry import (BASE_FRAME, CouplingParams, FingerGeometry, JOINT_NAMES,
@@ -41,6 +44,8 @@ MODEL_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'models')
 SCENE_XML = os.path.join(MODEL_DIR, 'scene.xml')
 #: The robot file alone.
 FINGER_XML = os.path.join(MODEL_DIR, 'finger.xml')
+#: The stored Eq. 17 minimax fit the DIP coupling's polycoef must be (``coupling_fit_yaml``).
+COUPLING_FIT_FILE = os.path.join(MODEL_DIR, 'dip_coupling_fit.yaml')
 
 #: MJCF names the simulator relies on.
 ACTUATOR_NAMES = tuple(f'spool_{t}' for t in TENDON_NAMES)
@@ -55,6 +60,14 @@ ENV_JOINTS = ('env_normal', 'env_axial', 'env_spring')
 
 #: θ3 range (rad) over which the Eq. 17 quartic of the DIP coupling is fitted.
 COUPLING_FIT_RANGE = (-1.6, 0.0)
+#: Samples of that range the fit is a minimax fit on.
+COUPLING_FIT_SAMPLES = 3201
+#: A polycoef may differ from the stored fit by this much per coefficient (as the MJCF's
+#: 12 significant digits do).
+COUPLING_COEF_TOL = 1e-9
+#: The stored fit's worst error may exceed the best error any quartic can reach on the
+#: samples (its alternation lower bound) by this much (rad); HiGHS's feasibility tolerance.
+COUPLING_OPTIMALITY_TOL = 1e-7
 
 _INTEGRATORS = {
     'Euler': mujoco.mjtIntegrator.mjINT_EULER,
@@ -68,7 +81,7 @@ _WARNING_NAMES = {int(getattr(mujoco.mjtWarning, n)): n for n in dir(mujoco.mjtW
 
 @functools.lru_cache(maxsize=8)
 def coupling_polycoef(lo: float = COUPLING_FIT_RANGE[0], hi: float = COUPLING_FIT_RANGE[1],
-                      samples: int = 3201,
+                      samples: int = COUPLING_FIT_SAMPLES,
                       params: CouplingParams = CouplingParams()) -> tuple[tuple[float, ...], float]:
     """Minimax (Chebyshev) quartic θ4 ≈ Σ c_i θ3^i of Eq. 17 over θ3 in [lo, hi] rad.
 
@@ -77,8 +90,12 @@ def coupling_polycoef(lo: float = COUPLING_FIT_RANGE[0], hi: float = COUPLING_FI
     ``(coeffs, max_error)``: 5 coefficients lowest order first (MuJoCo ``polycoef``) and the
     maximum absolute fit error (rad) over the samples. A least-squares fit
     (``finger_core.coupling.fit_polynomial``) has 7.1e-4 rad over [-1.6, 0]; this one 3.0e-4.
+
+    The simulator does not call this (``import scipy.optimize`` is ~47 MB of RSS and the LP
+    ~0.3 s): it checks the model against the stored result, ``models/dip_coupling_fit.yaml``
+    (``coupling_fit_yaml`` writes it; a test re-derives it with this function).
     """
-    from scipy.optimize import linprog  # lazily: only this start-up fit needs scipy
+    from scipy.optimize import linprog  # lazily: only the tests and coupling_fit_yaml need scipy
     x = np.linspace(lo, hi, samples)
     y = np.array([theta4_from_theta3(t, params) for t in x])
     v = np.vander(x, 5, increasing=True)
@@ -94,6 +111,131 @@ def coupling_polycoef(lo: float = COUPLING_FIT_RANGE[0], hi: float = COUPLING_FI
     return tuple(float(ci) for ci in c), err
 
 
+_COUPLING_FIELDS = ('rho', 'rp', 'Lg', 'rt', 'L3', 'branch')
+
+
+def coupling_fit_yaml(params: CouplingParams = CouplingParams()) -> str:
+    """Text of ``models/dip_coupling_fit.yaml`` for ``params``, from the LP (needs scipy).
+
+    After a change of ``finger_core.geometry.CouplingParams`` (or of Eq. 17's code), write
+    this to ``COUPLING_FIT_FILE`` and put its polycoef into finger.xml (``dip_coupling``)
+    and its constant term into the ``home`` keyframe's θ4.
+    """
+    lo, hi = COUPLING_FIT_RANGE
+    c, err = coupling_polycoef(lo, hi, COUPLING_FIT_SAMPLES, params)
+    p = ', '.join(f'{f}: {getattr(params, f)!r}' for f in _COUPLING_FIELDS)
+    return ('# Eq. 17 minimax quartic of the DIP coupling, theta4 = sum_i polycoef[i] theta3^i, written by\n'
+            '# hand_sim_node.simulator.coupling_fit_yaml() (a linear programme, scipy HiGHS). The simulator\n'
+            "# checks finger.xml's dip_coupling polycoef against it at start-up (no LP, no scipy);\n"
+            '# test_model.py re-derives it. Regenerate after any change of the coupling geometry.\n'
+            f'coupling: {{{p}}}   # finger_core.geometry.CouplingParams\n'
+            f'range: [{lo!r}, {hi!r}]   # theta3 (rad)\n'
+            f'samples: {COUPLING_FIT_SAMPLES}\n'
+            f'polycoef: [{", ".join(repr(x) for x in c)}]\n'
+            f'max_error: {err!r}   # rad over the samples\n')
+
+
+@functools.lru_cache(maxsize=4)
+def stored_coupling_fit(path: str = COUPLING_FIT_FILE) -> dict:
+    """The stored Eq. 17 fit (``models/dip_coupling_fit.yaml``) as a dict, validated in shape.
+
+    Keys: ``coupling`` (dict of the CouplingParams fields it was derived for), ``range``
+    (lo, hi) rad, ``samples``, ``polycoef`` (5 floats, lowest order first), ``max_error`` rad.
+    """
+    d = load_yaml(path)
+    try:
+        rec = {'coupling': {f: d['coupling'][f] for f in _COUPLING_FIELDS},
+               'range': tuple(float(x) for x in d['range']), 'samples': int(d['samples']),
+               'polycoef': tuple(float(x) for x in d['polycoef']), 'max_error': float(d['max_error'])}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ConfigError('model.dip_coupling', f'malformed stored fit ({exc!r})', path) from None
+    if len(rec['range']) != 2 or len(rec['polycoef']) != 5:
+        raise ConfigError('model.dip_coupling', 'malformed stored fit (range: 2, polycoef: 5 numbers)', path)
+    return rec
+
+
+def _alternation_bound(err: np.ndarray, points: int = 6) -> float:
+    """Largest m such that ``err`` has ``points`` entries, in order, of alternating sign and
+    |err| >= m (0.0 if it has none)."""
+    runs = []   # [sign, largest |err|] of each maximal run of one sign
+    for e in err.tolist():
+        sg = (e > 0.0) - (e < 0.0)
+        if sg == 0:
+            continue
+        if runs and runs[-1][0] == sg:
+            if abs(e) > runs[-1][1]:
+                runs[-1][1] = abs(e)
+        else:
+            runs.append([sg, abs(e)])
+    for m in sorted({r[1] for r in runs}, reverse=True):
+        count, last = 0, 0
+        for sg, a in runs:
+            if a >= m and sg != last:
+                count, last = count + 1, sg
+        if count >= points:
+            return m
+    return 0.0
+
+
+@functools.lru_cache(maxsize=8)
+def coupling_fit_error(coeffs: tuple, params: CouplingParams = CouplingParams(),
+                       lo: float = COUPLING_FIT_RANGE[0], hi: float = COUPLING_FIT_RANGE[1],
+                       samples: int = COUPLING_FIT_SAMPLES) -> tuple[float, float]:
+    """(worst error, lower bound of the minimax error) of the quartic ``coeffs`` against
+    Eq. 17 (``finger_core.coupling.theta4_from_theta3``) on the fit's samples, rad.
+
+    The lower bound is de la Vallée Poussin's: if the error of a polynomial of degree 4
+    takes alternating signs at 6 ordered samples, no polynomial of degree 4 has a smaller
+    worst error on the samples than the smallest of those 6 magnitudes (Chebyshev's
+    alternation theorem on a finite set). worst - bound >= 0 is then how far ``coeffs`` can
+    be from the minimax fit in worst error: a certificate without solving the LP.
+    """
+    x = np.linspace(lo, hi, samples)
+    y = np.array([theta4_from_theta3(t, params) for t in x])
+    err = np.polynomial.polynomial.polyval(x, np.asarray(coeffs, dtype=float)) - y
+    return float(np.max(np.abs(err))), _alternation_bound(err)
+
+
+def check_coupling_fit(polycoef, source: str, params: CouplingParams = CouplingParams(),
+                       fit_file: str = COUPLING_FIT_FILE) -> tuple[float, ...]:
+    """Refuse (ConfigError ``model.dip_coupling``) a DIP polycoef that is not the Eq. 17 fit.
+
+    Three checks, none of which needs scipy or an LP: (1) the stored fit (``fit_file``) was
+    derived for ``params`` (the finger_core geometry in use: a changed coupling geometry with
+    a stale stored fit fails here, naming the ``coupling.<field>``); (2) ``polycoef`` equals
+    the stored coefficients to COUPLING_COEF_TOL; (3) the stored coefficients are, for the
+    Eq. 17 code in use, the minimax fit: their worst error on the samples is the stored
+    max_error and within COUPLING_OPTIMALITY_TOL of the alternation lower bound
+    (``coupling_fit_error``). Returns the stored coefficients.
+    """
+    fit = stored_coupling_fit(fit_file)
+    key = f'model.{COUPLING_EQ}'
+    stale = [f for f in _COUPLING_FIELDS if fit['coupling'][f] != getattr(params, f)]
+    if stale:
+        f = stale[0]
+        raise ConfigError(key, f'the stored Eq. 17 fit {fit_file} was derived for coupling.{f} = '
+                          f'{fit["coupling"][f]!r}, but finger_core.geometry.CouplingParams has '
+                          f'coupling.{f} = {getattr(params, f)!r}: regenerate it '
+                          '(hand_sim_node.simulator.coupling_fit_yaml) and the polycoef of finger.xml',
+                          source)
+    if fit['range'] != COUPLING_FIT_RANGE or fit['samples'] != COUPLING_FIT_SAMPLES:
+        raise ConfigError(key, f'the stored Eq. 17 fit {fit_file} is over {fit["range"]} with '
+                          f'{fit["samples"]} samples, expected {COUPLING_FIT_RANGE} with '
+                          f'{COUPLING_FIT_SAMPLES}', source)
+    c = fit['polycoef']
+    got = np.asarray(polycoef, dtype=float)
+    if got.shape != (5,) or np.abs(got - c).max() > COUPLING_COEF_TOL:
+        raise ConfigError(key, f'polycoef must be the Eq. 17 fit {list(c)} ({fit_file}), '
+                          f'got {got.tolist()}', source)
+    worst, bound = coupling_fit_error(c, params, *COUPLING_FIT_RANGE, COUPLING_FIT_SAMPLES)
+    if abs(worst - fit['max_error']) > 1e-12 or worst - bound > COUPLING_OPTIMALITY_TOL:
+        raise ConfigError(key, f'the stored fit {fit_file} is not the minimax fit of Eq. 17 as '
+                          f'finger_core computes it: worst error {worst:.6g} rad (stored '
+                          f'{fit["max_error"]:.6g}), best possible >= {bound:.6g} rad; regenerate it '
+                          '(hand_sim_node.simulator.coupling_fit_yaml)', source)
+    return c
+
+
 _ZERO1 = np.zeros(1)
 _ZERO2 = np.zeros(2)
 _ZERO4 = np.zeros(4)
@@ -101,10 +243,10 @@ _TWO_PI = 2.0 * math.pi
 _new_object = object.__new__
 
 
-def _contiguous(idx) -> slice:
+def _contiguous(idx, source: str) -> slice:
     idx = [int(i) for i in idx]
     if idx != list(range(idx[0], idx[0] + len(idx))):
-        raise ConfigError('model', f'finger joints/actuators must be contiguous, got {idx}', SCENE_XML)
+        raise ConfigError('model', f'finger joints/actuators must be contiguous, got {idx}', source)
     return slice(idx[0], idx[0] + len(idx))
 
 
@@ -144,14 +286,8 @@ class FingerSimulator:
         self.config = config if config is not None else SimConfig()
         if not isinstance(self.config, SimConfig):
             raise ConfigError('config', f'must be a SimConfig, got {type(config).__name__}')
-        try:
-            self.model = mujoco.MjModel.from_xml_path(SCENE_XML)
-        except ValueError as exc:
-            raise ConfigError('model', str(exc), SCENE_XML) from None
+        self._load(SCENE_XML)
         self.data = mujoco.MjData(self.model)
-        self.R = tendon_matrix()
-        self._index()
-        self._verify_model()
         self._apply_config()
         self._buf6 = np.zeros(6)
         self._zero6 = np.zeros(6)
@@ -162,10 +298,21 @@ class FingerSimulator:
         self.reset()
 
     # ------------------------------------------------------------------ model set-up
+    def _load(self, path: str):
+        """Compile the MJCF at ``path``, index its names and verify it against finger_core."""
+        self.model_file = path
+        try:
+            self.model = mujoco.MjModel.from_xml_path(path)
+        except ValueError as exc:
+            raise ConfigError('model', ' '.join(str(exc).split()), path) from None  # one line
+        self.R = tendon_matrix()
+        self._index()
+        self._verify_model()
+
     def _id(self, kind, name: str) -> int:
         i = mujoco.mj_name2id(self.model, kind, name)
         if i < 0:
-            raise ConfigError(f'model.{name}', f'no {kind.name[5:].lower()} of that name', SCENE_XML)
+            raise ConfigError(f'model.{name}', f'no {kind.name[6:].lower()} of that name', self.model_file)
         return i
 
     def _index(self):
@@ -174,9 +321,9 @@ class FingerSimulator:
         self._qadr = m.jnt_qposadr[self._jnt].copy()
         self._vadr = m.jnt_dofadr[self._jnt].copy()
         self._act = np.array([self._id(ot.mjOBJ_ACTUATOR, n) for n in ACTUATOR_NAMES])
-        self._qslice = _contiguous(self._qadr)
-        self._vslice = _contiguous(self._vadr)
-        self._aslice = _contiguous(self._act)
+        self._qslice = _contiguous(self._qadr, self.model_file)
+        self._vslice = _contiguous(self._vadr, self.model_file)
+        self._aslice = _contiguous(self._act, self.model_file)
         self._ten = np.array([self._id(ot.mjOBJ_TENDON, n) for n in TENDON_NAMES])
         env = [self._id(ot.mjOBJ_JOINT, n) for n in ENV_JOINTS]
         self._env_q = m.jnt_qposadr[env].copy()
@@ -217,8 +364,8 @@ class FingerSimulator:
         self._v_ctrl = d.ctrl[us]
         self._v_tip = d.site_xpos[self._site_tip]
         self._v_cyl_pos, self._v_cyl_quat = d.xpos[self._body_cyl], d.xquat[self._body_cyl]
-        e = _contiguous(self._env_q[:2])
-        f = _contiguous(self._env_v[:2])
+        e = _contiguous(self._env_q[:2], self.model_file)
+        f = _contiguous(self._env_v[:2], self.model_file)
         self._v_env_q, self._v_env_v = d.qpos[e], d.qvel[f]
 
     def _verify_model(self):
@@ -226,7 +373,7 @@ class FingerSimulator:
         m, g = self.model, FingerGeometry()
 
         def bad(key, reason):
-            raise ConfigError(f'model.{key}', reason, SCENE_XML)
+            raise ConfigError(f'model.{key}', reason, self.model_file)
 
         if np.any(m.body_pos[self._body_base] != 0.0) or np.any(m.body_quat[self._body_base] != [1, 0, 0, 0]):
             bad(BASE_FRAME, 'must coincide with the world frame')
@@ -264,9 +411,7 @@ class FingerSimulator:
         if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT or m.eq_obj1id[e] != self._jnt[3] \
                 or m.eq_obj2id[e] != self._jnt[2]:
             bad(COUPLING_EQ, 'must be a joint equality j4_dip = poly(j3_pip)')
-        c, _ = coupling_polycoef()
-        if np.abs(m.eq_data[e, :5] - c).max() > 1e-9:
-            bad(COUPLING_EQ, f'polycoef must be the Eq. 17 fit {list(c)}, got {m.eq_data[e, :5].tolist()}')
+        check_coupling_fit(m.eq_data[e, :5].copy(), self.model_file)
         if np.any(m.qpos0[self._qadr] != 0.0):
             bad('qpos0', 'finger joint reference positions must be 0')
         if m.pair_geom1[self._pair] != self._pad or m.pair_geom2[self._pair] != self._surface:
@@ -358,7 +503,7 @@ class FingerSimulator:
         d0, dmax = m.pair_solimp[self._pair, 0], m.pair_solimp[self._pair, 1]
         if abs(d0 - dmax) > 1e-12:
             raise ConfigError(f'model.{CONTACT_PAIR}', 'solimp must have d0 = dmax (constant impedance)',
-                              SCENE_XML)
+                              self.model_file)
         tc, zeta = m.pair_solref[self._pair]
         a_hat = (m.body_invweight0[m.geom_bodyid[self._pad], 0]
                  + m.body_invweight0[m.geom_bodyid[self._surface], 0])

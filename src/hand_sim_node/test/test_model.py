@@ -1,18 +1,25 @@
-"""The MJCF model: conventions, Eq. 12 kinematics, Eq. 3 routing, Eq. 17 coupling fit, and
-every scene stepping 10 s of random spool commands without a MuJoCo warning."""
+"""The MJCF model: conventions, Eq. 12 kinematics, Eq. 3 routing, Eq. 17 coupling fit (the
+stored fit re-derived by the LP; the start-up check without it), and every scene stepping
+10 s of random spool commands without a MuJoCo warning."""
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
 import pytest
+import yaml
 
 from finger_core.coupling import fit_polynomial, theta4_from_theta3
 from finger_core.errors import ConfigError
-from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES, FingerGeometry
+from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES, CouplingParams, FingerGeometry
 from finger_core.kinematics import forward_kinematics
 from finger_core.tendons import tendon_matrix
 from hand_sim_node.sim_config import SimConfig
-from hand_sim_node.simulator import (ACTUATOR_NAMES, COUPLING_FIT_RANGE, FINGER_XML, SCENE_XML,
-                                     FingerSimulator, coupling_polycoef)
+from hand_sim_node.simulator import (ACTUATOR_NAMES, COUPLING_COEF_TOL, COUPLING_FIT_FILE,
+                                     COUPLING_FIT_RANGE, COUPLING_FIT_SAMPLES, COUPLING_OPTIMALITY_TOL,
+                                     FINGER_XML, SCENE_XML, FingerSimulator, _alternation_bound,
+                                     check_coupling_fit, coupling_fit_error, coupling_fit_yaml,
+                                     coupling_polycoef, stored_coupling_fit)
 
 SCENES = (FINGER_XML, SCENE_XML)
 
@@ -45,7 +52,7 @@ def test_menagerie_conventions(path):
     assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, 'home') >= 0
     # the home keyframe satisfies the coupling: theta4 = poly(0)
     k = m.key('home')
-    assert k.qpos[3] == pytest.approx(coupling_polycoef()[0][0], abs=1e-12)
+    assert k.qpos[3] == pytest.approx(stored_coupling_fit()['polycoef'][0], abs=1e-12)
 
 
 def test_forward_kinematics_equals_the_fingertip_site(scene):
@@ -84,11 +91,97 @@ def test_joint_limits_cover_the_paper_pose(scene):
     assert tuple(m.jnt_range[2]) == COUPLING_FIT_RANGE
 
 
+def test_stored_coupling_fit_is_the_lp_fit_of_the_current_geometry():
+    """models/dip_coupling_fit.yaml, which the simulator checks the MJCF against at start-up,
+    is what the LP gives for finger_core's CouplingParams today: a change of the coupling
+    geometry (or of Eq. 17's code) without regenerating the stored fit fails here."""
+    fit = stored_coupling_fit()
+    p = CouplingParams()
+    assert fit['coupling'] == {f: getattr(p, f) for f in ('rho', 'rp', 'Lg', 'rt', 'L3', 'branch')}
+    assert fit['range'] == COUPLING_FIT_RANGE and fit['samples'] == COUPLING_FIT_SAMPLES
+    coeffs, err = coupling_polycoef(*COUPLING_FIT_RANGE, COUPLING_FIT_SAMPLES, p)
+    assert np.abs(np.subtract(fit['polycoef'], coeffs)).max() < 1e-12
+    assert fit['max_error'] == pytest.approx(err, abs=1e-12)
+    # coupling_fit_yaml (the regeneration tool) reproduces the file's numbers
+    regenerated = yaml.safe_load(coupling_fit_yaml(p))
+    assert np.abs(np.subtract(regenerated['polycoef'], fit['polycoef'])).max() < 1e-12
+    assert regenerated['coupling'] == fit['coupling']
+
+
+def test_coupling_fit_certificate_without_lp():
+    """The start-up check's optimality certificate (de la Vallée Poussin bound): the stored
+    fit is within COUPLING_OPTIMALITY_TOL of the best quartic; a perturbed one, or the right
+    coefficients for a changed geometry, is not."""
+    c = stored_coupling_fit()['polycoef']
+    worst, bound = coupling_fit_error(c)
+    assert 0.0 <= worst - bound < COUPLING_OPTIMALITY_TOL
+    assert worst == stored_coupling_fit()['max_error']
+    bumped = (c[0], c[1], c[2] + 1e-6, c[3], c[4])
+    worst, bound = coupling_fit_error(bumped)
+    assert worst - bound > 10 * COUPLING_OPTIMALITY_TOL
+    worst, bound = coupling_fit_error(c, CouplingParams(rho=1.53))
+    assert worst - bound > 10 * COUPLING_OPTIMALITY_TOL
+    # the alternation bound itself: T5 equioscillates at 6 points, a bump with 5 sign runs does not
+    t = np.linspace(np.pi, 0.0, 2001)   # holds the extrema k pi/5 of T5(cos t) = cos 5t
+    assert _alternation_bound(np.cos(5 * t)) == pytest.approx(1.0, abs=1e-12)
+    assert _alternation_bound(np.cos(4 * t)) == 0.0
+    assert _alternation_bound(-3.0 * np.cos(5 * t)) == pytest.approx(3.0, abs=1e-12)
+    assert _alternation_bound(np.zeros(10)) == 0.0
+
+
+def _write_fit(path, **over):
+    d = dict(stored_coupling_fit())
+    d.update(over)
+    d['range'], d['polycoef'] = list(d['range']), list(d['polycoef'])
+    path.write_text(yaml.safe_dump(d))
+    stored_coupling_fit.cache_clear()
+    return str(path)
+
+
+def test_check_coupling_fit_refuses_stale_or_wrong_fits(tmp_path):
+    c = stored_coupling_fit()['polycoef']
+    assert check_coupling_fit(np.array(c), 'm.xml') == c
+    # the geometry changed, the stored fit did not: refused, naming the key that changed
+    with pytest.raises(ConfigError, match=r'model\.dip_coupling.*coupling\.rho = 1\.52.*coupling\.rho = 1\.53'):
+        check_coupling_fit(np.array(c), 'm.xml', params=CouplingParams(rho=1.53))
+    # the model's polycoef is not the stored fit
+    with pytest.raises(ConfigError, match=r'model\.dip_coupling: polycoef must be the Eq\. 17 fit'):
+        check_coupling_fit(np.array(c) + [0.0, 0.0, 2 * COUPLING_COEF_TOL, 0.0, 0.0], 'm.xml')
+    # a stored fit whose record was updated for a new geometry but whose coefficients were not
+    coupling = dict(stored_coupling_fit()['coupling'], rho=1.53)
+    f = _write_fit(tmp_path / 'stale.yaml', coupling=coupling)
+    try:
+        with pytest.raises(ConfigError, match='not the minimax fit'):
+            check_coupling_fit(np.array(c), 'm.xml', params=CouplingParams(rho=1.53), fit_file=f)
+        # a stored fit (and model) that is not minimax, with a consistent max_error
+        bumped = (c[0], c[1], c[2] + 1e-6, c[3], c[4])
+        f = _write_fit(tmp_path / 'bumped.yaml', polycoef=bumped, max_error=coupling_fit_error(bumped)[0])
+        with pytest.raises(ConfigError, match='not the minimax fit'):
+            check_coupling_fit(np.array(bumped), 'm.xml', fit_file=f)
+        f = _write_fit(tmp_path / 'short.yaml', polycoef=c[:4])
+        with pytest.raises(ConfigError, match='malformed stored fit'):
+            check_coupling_fit(np.array(c), 'm.xml', fit_file=f)
+    finally:
+        stored_coupling_fit.cache_clear()
+
+
+def test_simulator_start_imports_no_scipy():
+    """Issue 7's memory budget: the simulator node checks the coupling without the LP."""
+    code = ('import sys\n'
+            'import hand_sim_node.node\n'
+            'from hand_sim_node.simulator import FingerSimulator\n'
+            'FingerSimulator()\n'
+            'assert "scipy" not in sys.modules, sorted(m for m in sys.modules if m.startswith("scipy"))\n')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+
+
 def test_coupling_polynomial_is_the_eq17_fit(scene):
     m, _ = scene
     coeffs, err = coupling_polycoef()
     eq = m.equality('dip_coupling')
-    assert np.abs(eq.data[:5] - coeffs).max() < 1e-9
+    assert np.abs(eq.data[:5] - coeffs).max() < COUPLING_COEF_TOL
+    assert np.abs(eq.data[:5] - stored_coupling_fit()['polycoef']).max() < COUPLING_COEF_TOL
     # minimax fit beats finger_core's least-squares fit and stays well inside the 1e-3 budget
     _, lsq_err = fit_polynomial(lo=COUPLING_FIT_RANGE[0], hi=COUPLING_FIT_RANGE[1])
     assert err < 3.1e-4 < lsq_err
