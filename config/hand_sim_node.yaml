@@ -6,6 +6,7 @@ hand_sim_node:
     lockstep_delay: 1       # D: command for step k->k+1 comes from the state of step k-D+1
     duration: 0.0           # sim seconds, 0 = run until stopped
     expected_state_subscribers: 1
+    model_file: ''          # MJCF scene; '' = the packaged models/scene.xml (docs/model.md, "Your own scene")
     physics:
       control_dt: 0.001     # s; the physics takes `substeps` MuJoCo steps per period
     tendons:

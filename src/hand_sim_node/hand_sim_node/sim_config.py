@@ -2,6 +2,9 @@
 
 Sections (every value SI; defaults and their physical justification in docs/model.md):
 
+* ``model_file``: the MJCF scene to load ('' = the packaged ``models/scene.xml``); checked
+  when the configuration is built (exists, compiles, is the finger of finger_core with the
+  environment the simulator drives), so a bad file is refused before anything starts.
 * ``physics``: control period, physics sub-steps per period, integrator, gravity.
 * ``tendons``: tendon stiffness and damping, pretension, lead-screw pitch (Eq. 4), tension
   and spool travel limits.
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -332,14 +336,47 @@ class SensorConfig:
             raise ConfigError('sensor.seed', f'must be an integer >= 0, got {self.seed!r}')
 
 
+def check_model_file(path: str) -> str:
+    """Validate ``model_file``: the absolute path of a readable MJCF scene that MuJoCo
+    compiles and that holds the finger and environment the simulator needs; or ConfigError
+    (key ``model_file``, the reason naming the file). Returns the absolute path."""
+    full = os.path.abspath(os.path.expanduser(path))
+    if not os.path.exists(full):
+        raise ConfigError('model_file', f'MJCF file not found: {full}')
+    if not os.path.isfile(full):
+        raise ConfigError('model_file', f'not a file: {full}')
+    try:
+        with open(full, 'rb'):
+            pass
+    except OSError as exc:
+        raise ConfigError('model_file', f'MJCF file cannot be read ({exc.strerror}): {full}') from None
+    from .simulator import verify_model_file  # lazily: mujoco only when a model file is given
+    try:
+        verify_model_file(full)
+    except ConfigError as exc:
+        raise ConfigError('model_file', f'{exc.source or full}: {exc.key}: {exc.reason}') from None
+    return full
+
+
 @dataclass(frozen=True)
 class SimConfig:
     """Everything the simulator needs; ``SimConfig()`` is the paper's 10,000 N/m static case."""
 
+    model_file: str = field(default='', metadata={
+        'description': "MJCF scene to simulate ('' = the packaged models/scene.xml): it must hold "
+                       "the finger of finger.xml and the environment of scene.xml (names, Eq. 12/3/17; "
+                       'docs/model.md); an absolute path or relative to the working directory',
+        'read_only': True})
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     tendons: TendonConfig = field(default_factory=TendonConfig)
     environment: EnvironmentConfig = field(default_factory=EnvironmentConfig)
     sensor: SensorConfig = field(default_factory=SensorConfig)
+
+    def __post_init__(self):
+        if not isinstance(self.model_file, str):
+            raise ConfigError('model_file', f'must be a string (a path), got {self.model_file!r}')
+        if self.model_file:
+            object.__setattr__(self, 'model_file', check_model_file(self.model_file))
 
     @classmethod
     def from_dict(cls, d, source: str | None = None) -> 'SimConfig':

@@ -2,11 +2,11 @@
 
 ``FingerSimulator`` is the only code of the project that touches ``MjModel``/``MjData``.
 It loads ``models/scene.xml`` (the finger of ``models/finger.xml`` plus the spring-mounted
-cylinder), checks that the model's kinematics, tendon routing and coupling are the ones of
-``finger_core`` (Eq. 12, Eq. 3, Eq. 17; the coupling against the stored fit of
-``models/dip_coupling_fit.yaml``, without solving its linear programme: see
-``check_coupling_fit``), writes the configured physical values into the model
-(``sim_config.SimConfig``), and advances it one control period at a time:
+cylinder), or the scene of ``SimConfig.model_file``, checks that the model's kinematics,
+tendon routing and coupling are the ones of ``finger_core`` (Eq. 12, Eq. 3, Eq. 17; the
+coupling against the stored fit of ``models/dip_coupling_fit.yaml``, without solving its
+linear programme: see ``check_coupling_fit``), writes the configured physical values into
+the model (``sim_config.SimConfig``), and advances it one control period at a time:
 
 * ``set_spool_command(s)``: spool (lead-screw carriage) positions s (4,) m, held constant
   over the period (zero-order hold); the carriage is ideal: its position is the command.
@@ -250,6 +250,13 @@ def _contiguous(idx, source: str) -> slice:
     return slice(idx[0], idx[0] + len(idx))
 
 
+def verify_model_file(path: str):
+    """Compile the MJCF at ``path`` and check it is a scene the simulator can run (the checks
+    of ``FingerSimulator`` that need no configuration), or raise ConfigError."""
+    sim = FingerSimulator.__new__(FingerSimulator)
+    sim._load(path)
+
+
 @dataclass(frozen=True)
 class SimState:
     """Snapshot of the simulator after step ``k`` (arrays are read-only copies).
@@ -286,7 +293,7 @@ class FingerSimulator:
         self.config = config if config is not None else SimConfig()
         if not isinstance(self.config, SimConfig):
             raise ConfigError('config', f'must be a SimConfig, got {type(config).__name__}')
-        self._load(SCENE_XML)
+        self._load(self.config.model_file or SCENE_XML)
         self.data = mujoco.MjData(self.model)
         self._apply_config()
         self._buf6 = np.zeros(6)

@@ -11,7 +11,7 @@ from finger_core.errors import ConfigError, InputError, SimulationInstabilityErr
 from finger_core.kinematics import coupled_joints
 from finger_core.tendons import motor_torque, nullspace_pretension, tendon_matrix
 from hand_sim_node.sim_config import SimConfig, min_jerk
-from hand_sim_node.simulator import FingerSimulator, SimState
+from hand_sim_node.simulator import FINGER_XML, SCENE_XML, FingerSimulator, SimState
 
 R = tendon_matrix()
 THETA_F = np.array([0.0, -0.17, -1.25])  # Section 4.2 final pose (θ1..θ3)
@@ -394,3 +394,63 @@ def test_render_writes_a_png(tmp_path):
     except Exception as exc:  # no OpenGL context on this machine
         pytest.skip(f'offscreen rendering unavailable: {exc}')
     assert path.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+# ---------------------------------------------------------------------------------- model_file
+def _user_scene(tmp_path, name='scene.xml', edit=lambda s: s, finger=FINGER_XML):
+    """A copy of the packaged scene elsewhere, including ``finger`` (default: the packaged
+    finger.xml) by absolute path, with ``edit`` applied to its text."""
+    text = open(SCENE_XML, encoding='utf-8').read()
+    assert '<include file="finger.xml"/>' in text
+    path = tmp_path / name
+    path.write_text(edit(text.replace('<include file="finger.xml"/>', f'<include file="{finger}"/>')))
+    return str(path)
+
+
+def test_model_file_default_and_the_packaged_scene_are_the_same_simulation(tmp_path):
+    """model_file = '' is the packaged scene; a user copy of it (another surface colour) gives
+    the same bits; the geometry of a user scene is used (a wider cylinder: another run)."""
+    assert FingerSimulator().model_file == SCENE_XML
+    ref = _trace(make())
+    assert np.abs(ref[-1, 12:15]).max() > 1.0  # in contact
+    recoloured = _user_scene(tmp_path, edit=lambda s: s.replace('rgba="0.9 0.55 0.2 1"', 'rgba="0.2 0.55 0.9 1"'))
+    sim = FingerSimulator(SimConfig(model_file=recoloured))
+    assert sim.model_file == recoloured
+    assert np.array_equal(_trace(sim), ref)
+    wide = _user_scene(tmp_path, 'wide.xml', edit=lambda s: s.replace('size="0.02 0.1"', 'size="0.025 0.1"'))
+    sim = FingerSimulator(SimConfig(model_file=wide))
+    assert sim.cylinder_radius == 0.025
+    assert not np.array_equal(_trace(sim), ref)
+
+
+def test_model_file_is_validated_when_the_config_is_built(tmp_path, monkeypatch):
+    """Missing, not a file, unparseable, not the finger, not the environment, a coupling that
+    drifted from finger_core, the finger not included: ConfigError on model_file naming the
+    MJCF file, before any simulator exists."""
+    monkeypatch.chdir(tmp_path)
+    good = _user_scene(tmp_path)
+    # relative to the working directory, stored absolute (the node may run elsewhere)
+    assert SimConfig.from_dict({'model_file': 'scene.xml'}).model_file == good
+    (tmp_path / 'broken.xml').write_text('<mujoco><worldbody><body></mujoco>\n')
+    (tmp_path / 'empty.xml').write_text('<mujoco/>\n')
+    (tmp_path / 'a_dir').mkdir()
+    (tmp_path / 'copy.xml').write_text(open(SCENE_XML, encoding='utf-8').read())  # includes ./finger.xml
+    _user_scene(tmp_path, 'no_surface.xml', edit=lambda s: s.replace('"env_surface"', '"surface"'))
+    (tmp_path / 'finger_drifted.xml').write_text(
+        open(FINGER_XML, encoding='utf-8').read().replace('-0.4362991257 ', '-0.4362991 '))
+    _user_scene(tmp_path, 'drifted.xml', finger=tmp_path / 'finger_drifted.xml')
+    cases = [('nope.xml', 'MJCF file not found'), ('a_dir', 'not a file'),
+             ('broken.xml', 'model: XML parse error'),
+             ('copy.xml', "model: XML Error: Error opening file 'finger.xml'"),
+             ('empty.xml', 'model.j1_abduction: no joint of that name'),
+             ('no_surface.xml', 'model.env_surface: no geom of that name'),
+             ('drifted.xml', 'model.dip_coupling: polycoef must be the Eq. 17 fit')]
+    for name, reason in cases:
+        with pytest.raises(ConfigError) as info:
+            SimConfig.from_dict({'model_file': name}, source='scenario.yaml')
+        msg = str(info.value)
+        assert msg.startswith('scenario.yaml: model_file: ') and str(tmp_path / name) in msg, msg
+        assert reason in msg, msg
+        assert '\n' not in msg
+    with pytest.raises(ConfigError, match='model_file: must be a string'):
+        SimConfig.from_dict({'model_file': 3})
