@@ -99,12 +99,14 @@ def test_stored_coupling_fit_is_the_lp_fit_of_the_current_geometry():
     p = CouplingParams()
     assert fit['coupling'] == {f: getattr(p, f) for f in ('rho', 'rp', 'Lg', 'rt', 'L3', 'branch')}
     assert fit['range'] == COUPLING_FIT_RANGE and fit['samples'] == COUPLING_FIT_SAMPLES
+    # to the tolerance the start-up check allows between the MJCF and the stored fit (the
+    # pinned scipy reproduces the file to the last bit)
     coeffs, err = coupling_polycoef(*COUPLING_FIT_RANGE, COUPLING_FIT_SAMPLES, p)
-    assert np.abs(np.subtract(fit['polycoef'], coeffs)).max() < 1e-12
-    assert fit['max_error'] == pytest.approx(err, abs=1e-12)
+    assert np.abs(np.subtract(fit['polycoef'], coeffs)).max() < COUPLING_COEF_TOL
+    assert fit['max_error'] == pytest.approx(err, abs=COUPLING_COEF_TOL)
     # coupling_fit_yaml (the regeneration tool) reproduces the file's numbers
     regenerated = yaml.safe_load(coupling_fit_yaml(p))
-    assert np.abs(np.subtract(regenerated['polycoef'], fit['polycoef'])).max() < 1e-12
+    assert np.abs(np.subtract(regenerated['polycoef'], fit['polycoef'])).max() < COUPLING_COEF_TOL
     assert regenerated['coupling'] == fit['coupling']
 
 
