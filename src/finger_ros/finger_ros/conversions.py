@@ -98,3 +98,64 @@ def fill_point(msg: PointStamped, p) -> PointStamped:
 
 def all_finite(values) -> bool:
     return all(math.isfinite(float(v)) for v in values)
+
+
+# ---------------------------------------------------------------------------------------
+# Serialized (raw) messages: the loop's fast path (finger_ros.cdr). Same values, same
+# refusals and error texts: whatever the fast reader does not accept is deserialized and
+# goes through the functions above.
+
+def _deserialize(data: bytes, msg_type, topic: str):
+    from rclpy.serialization import deserialize_message
+    try:
+        return deserialize_message(data, msg_type)
+    except Exception as exc:  # noqa: BLE001 - a malformed payload is a bad input
+        raise InputError(f'{topic}: cannot deserialize the message: {exc}') from None
+
+
+def joint_state_converter(names: tuple[str, ...], fields: tuple[str, ...] = ('position',),
+                          required: tuple[str, ...] = ('position',)):
+    """``convert(data, topic) -> [array per field]`` for serialized JointStates: the arrays
+    ``named_arrays(msg, names, topic, fields, required)`` gives (the same values, the same
+    InputError), read without deserializing when the message has exactly ``names``."""
+    from sensor_msgs.msg import JointState
+
+    from finger_ros.cdr import JointStateReader
+    reader = JointStateReader(names, required=required, check=fields)
+    all_fields = ('position', 'velocity', 'effort')
+    idx = tuple(2 + all_fields.index(f) for f in fields)
+    n = len(names)
+    array, zeros = np.array, np.zeros
+
+    def convert(data: bytes, topic: str):
+        r = reader.read(data)
+        if r is not None:
+            return [array(r[i], dtype=float) if r[i] else zeros(n) for i in idx]
+        a = named_arrays(_deserialize(data, JointState, topic), names, topic, fields, required)
+        return [a[f] for f in fields]
+
+    return convert
+
+
+def stamped_converter(msg_type, n: int, frames: tuple[str, ...], fast, slow):
+    """``convert(data, topic)`` for a serialized Header + ``n`` float64 message
+    (PointStamped n=3, WrenchStamped n=6): ``fast(values tuple)`` when the frame is one of
+    ``frames`` and every value is finite, else ``slow(msg, topic)`` of the deserialized
+    message (which validates and raises; it must give what ``fast`` gives otherwise)."""
+    from finger_ros.cdr import StampedDoublesReader
+    read = StampedDoublesReader(n).read
+    ok = frozenset(f.encode() for f in frames)
+
+    def convert(data: bytes, topic: str):
+        r = read(data)
+        if r is not None and r[1] in ok:
+            return fast(r[2])
+        return slow(_deserialize(data, msg_type, topic), topic)
+
+    return convert
+
+
+def raw_publish(publisher):
+    """``publish(data: bytes)`` of an rclpy publisher, without the type check and the
+    wrapper of ``Publisher.publish`` (the serialized message goes straight to rcl)."""
+    return publisher.handle.publish_raw

@@ -34,6 +34,7 @@ from rclpy.signals import uninstall_signal_handlers
 from std_msgs.msg import String
 
 from finger_core.errors import FingerError, InputError
+from finger_ros.cdr import stamp_ns as raw_stamp_ns
 from finger_ros.qos import LATCHED_QOS, STATE_QOS
 
 
@@ -334,20 +335,35 @@ class StageNode(Node):
             self._ready_timer.cancel()
 
     def add_input(self, msg_type, topic: str, convert: Callable[[Any, str], Any], qos=STATE_QOS,
-                  wake: bool = True):
+                  wake: bool = True, raw: bool = False):
         """A loop input. ``wake=False``: its messages never wake the loop by themselves (they
         are taken with the others): for an input that always arrives before another one of
-        the same step, e.g. /joint_states before the /joint_reference computed from it."""
+        the same step, e.g. /joint_states before the /joint_reference computed from it.
+
+        ``raw=True``: the subscription takes the serialized message (no deserialization into
+        a Python message, ~10 µs less per message); ``convert(data, topic)`` then gets the
+        CDR bytes (``finger_ros.cdr``, ``finger_ros.conversions.joint_state_converter``) and
+        the stamp is read from them."""
         self._inputs.append(topic)
         self._n_inputs = len(self._inputs)
         first = len(self._inputs) == 1
-        on_input = self._on_input
+        store = self._store
 
-        def callback(msg, _topic=topic):
-            on_input(_topic, msg, convert, first)
+        if raw:
+            def callback(data, _topic=topic):
+                ns = raw_stamp_ns(data)
+                if ns is None:  # not little-endian CDR: let rclpy read it
+                    from rclpy.serialization import deserialize_message
+                    stamp = deserialize_message(data, msg_type).header.stamp
+                    ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+                store(_topic, ns, data, convert, first)
+        else:
+            def callback(msg, _topic=topic):
+                stamp = msg.header.stamp
+                store(_topic, stamp.sec * 1_000_000_000 + stamp.nanosec, msg, convert, first)
 
         sub = self.create_subscription(msg_type, topic, callback, qos,
-                                       callback_group=self._loop_group)
+                                       callback_group=self._loop_group, raw=raw)
         self._subs.append(sub)
         self._handlers.append(callback)
         if wake:
@@ -361,10 +377,14 @@ class StageNode(Node):
             self.get_logger().warn(text)
 
     def _on_input(self, topic: str, msg, convert, first: bool = False):
-        """Store one input; a completed stamp (or a re-sent one) becomes an action that
-        :meth:`_run_actions` executes: at once, or after the whole batch of a take."""
+        """Store one (deserialized) input message: see :meth:`_store`."""
         stamp = msg.header.stamp
-        ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        self._store(topic, stamp.sec * 1_000_000_000 + stamp.nanosec, msg, convert, first)
+
+    def _store(self, topic: str, ns: int, msg, convert, first: bool = False):
+        """Store one input stamped ``ns``; a completed stamp (or a re-sent one) becomes an
+        action that :meth:`_run_actions` executes: at once, or after the whole batch of a
+        take."""
         if ns <= self._last_ns:
             if ns == self._last_ns and first:
                 # the simulator re-sent a state whose result got lost: send the result again

@@ -45,7 +45,11 @@ from std_msgs.msg import String, UInt64
 
 from finger_core.errors import FingerError, InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
-from finger_ros.conversions import named_arrays
+from rclpy.serialization import deserialize_message
+
+from finger_ros.cdr import JointStateWriter, StampedDoublesWriter, self_check
+from finger_ros.cdr import stamp_ns as raw_stamp_ns
+from finger_ros.conversions import joint_state_converter, raw_publish
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
@@ -114,18 +118,28 @@ class HandSimNode(Node):
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
         self._pub_missed = self.create_publisher(UInt64, '~/missed_periods', DIAGNOSTICS_QOS)
         # served by the TakeLoop of spin(), never by the executor
+        # raw: the serialized command, read by finger_ros.cdr (no Python message per step)
         self._sub_cmd = self.create_subscription(JointState, '/tendon_commands', self._on_command,
-                                                 COMMAND_QOS, callback_group=TakeLoopGroup())
+                                                 COMMAND_QOS, callback_group=TakeLoopGroup(),
+                                                 raw=True)
         self._ready_nodes: set[str] = set()
         self._announced: dict[str, dict[str, int]] = {}
         self.create_subscription(String, READY_TOPIC, self._on_ready, READY_READER_QOS)
-        # preallocated messages (filled in place each step)
-        self._m_clock, self._m_joints, self._m_wrench = Clock(), JointState(), WrenchStamped()
-        self._m_tendons, self._m_env = JointState(), PoseStamped()
-        self._m_joints.name = list(JOINT_NAMES)
-        self._m_tendons.name = list(TENDON_NAMES)
-        self._m_wrench.header.frame_id = BASE_FRAME
-        self._m_env.header.frame_id = BASE_FRAME
+        # the state messages are packed as serialized messages (finger_ros.cdr: the bytes
+        # rclpy would publish for the same fields, checked by self_check) and published raw
+        self_check()
+        n_j, n_t = len(JOINT_NAMES), len(TENDON_NAMES)
+        self._pack_joints = JointStateWriter(BASE_FRAME, JOINT_NAMES, (n_j, n_j, n_j)).pack
+        self._pack_wrench = StampedDoublesWriter(BASE_FRAME, 6).pack
+        self._pack_clock = StampedDoublesWriter(None, 0).pack
+        self._pack_tendons = JointStateWriter('', TENDON_NAMES, (n_t, 0, n_t)).pack
+        self._pack_env = StampedDoublesWriter(BASE_FRAME, 7).pack
+        self._raw_joints, self._raw_wrench, self._raw_clock, self._raw_tendons, self._raw_env = (
+            raw_publish(p) for p in (self._pub_joints, self._pub_wrench, self._pub_clock,
+                                     self._pub_tendons, self._pub_env))
+        self._read_cmd = joint_state_converter(TENDON_NAMES, fields=('position',))
+        # the stamp of the latest state (the diagnostics are stamped with it)
+        self._m_joints = JointState()
         self._m_joints.header.frame_id = BASE_FRAME
         self._warn_t = 0.0
         self._last_progress = time.monotonic()
@@ -149,15 +163,17 @@ class HandSimNode(Node):
             self._warn_t = now
             self.get_logger().warn(text)
 
-    def _on_command(self, msg: JointState):
-        stamp = msg.header.stamp
-        ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+    def _on_command(self, data: bytes):
+        ns = raw_stamp_ns(data)
+        if ns is None:  # not little-endian CDR: let rclpy read the stamp
+            stamp = deserialize_message(data, JointState).header.stamp
+            ns = stamp.sec * 1_000_000_000 + stamp.nanosec
         j, rem = divmod(ns, self._dt_ns)
         self.commands += 1
         try:
             if rem:
                 raise InputError(f'/tendon_commands: stamp {ns} ns is not on the control grid')
-            cmd = named_arrays(msg, TENDON_NAMES, '/tendon_commands', fields=('position',))['position']
+            cmd = self._read_cmd(data, '/tendon_commands')[0]
             self._last_good = cmd
         except InputError as exc:
             self._warn(f'rejected: {exc}; holding the last good command')
@@ -182,29 +198,18 @@ class HandSimNode(Node):
     # ---------------------------------------------------------------- stepping
     def _publish_state(self):
         s = self.sim.state()
+        sec, nsec = divmod(s.k * self._dt_ns, 1_000_000_000)
         stamp = self._m_joints.header.stamp
-        stamp.sec, stamp.nanosec = divmod(s.k * self._dt_ns, 1_000_000_000)
+        stamp.sec, stamp.nanosec = sec, nsec
         # the loop's inputs first (the controllers wait for them), then the monitoring topics
-        m = self._m_joints
-        m.position, m.velocity, m.effort = s.q.tolist(), s.qd.tolist(), s.effort.tolist()
-        self._pub_joints.publish(m)
-        w = self._m_wrench
-        w.header.stamp = stamp
-        f, t = w.wrench.force, w.wrench.torque
-        f.x, f.y, f.z, t.x, t.y, t.z = s.wrench.tolist()
-        self._pub_wrench.publish(w)
+        self._raw_joints(self._pack_joints(sec, nsec, s.q.tolist(), s.qd.tolist(),
+                                           s.effort.tolist()))
+        self._raw_wrench(self._pack_wrench(sec, nsec, *s.wrench.tolist()))
         self._pub_ns[s.k & (_RING - 1)] = time.monotonic_ns()
-        self._m_clock.clock = stamp
-        self._pub_clock.publish(self._m_clock)
-        t = self._m_tendons
-        t.header.stamp = stamp
-        t.position, t.effort = s.spool.tolist(), s.tension.tolist()
-        self._pub_tendons.publish(t)
-        e = self._m_env
-        e.header.stamp = stamp
-        pos, quat = e.pose.position, e.pose.orientation
-        pos.x, pos.y, pos.z, quat.w, quat.x, quat.y, quat.z = s.env_pose.tolist()
-        self._pub_env.publish(e)
+        self._raw_clock(self._pack_clock(sec, nsec))
+        self._raw_tendons(self._pack_tendons(sec, nsec, s.spool.tolist(), (), s.tension.tolist()))
+        px, py, pz, qw, qx, qy, qz = s.env_pose.tolist()
+        self._raw_env(self._pack_env(sec, nsec, px, py, pz, qx, qy, qz, qw))
         self.published += 1
         if s.slack.any() or s.overtension.any():
             self._diagnose(s)

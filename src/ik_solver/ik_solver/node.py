@@ -7,13 +7,15 @@ unreachable target, NOT_CONVERGED).
 """
 from __future__ import annotations
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import JointState
 
 from finger_core.errors import InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES
-from finger_ros.conversions import point_to_array
+from finger_ros.cdr import JointStateWriter, self_check
+from finger_ros.conversions import point_to_array, raw_publish, stamped_converter
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import DIAGNOSTICS_QOS, STATE_QOS
@@ -28,6 +30,10 @@ def _point(msg, topic):
     return point_to_array(msg, topic)
 
 
+# the loop input as a serialized message (finger_ros.cdr): the same array and refusals
+_point_raw = stamped_converter(PointStamped, 3, ('', BASE_FRAME), np.array, _point)
+
+
 class IkSolverNode(StageNode):
     def __init__(self, **kwargs):
         super().__init__('ik_solver', **kwargs)
@@ -36,10 +42,11 @@ class IkSolverNode(StageNode):
         self.solver = IKSolver(self._params.value)
         self._pub = self.create_loop_publisher(JointState, '/joint_reference', STATE_QOS)
         self._pub_status = self.create_publisher(DiagnosticStatus, '~/status', DIAGNOSTICS_QOS)
-        self.add_input(PointStamped, '/fingertip_reference', _point)
-        self._msg = JointState()
-        self._msg.header.frame_id = BASE_FRAME
-        self._msg.name = list(JOINT_NAMES)
+        self.add_input(PointStamped, '/fingertip_reference', _point_raw, raw=True)
+        # the output packed as a serialized message (finger_ros.cdr), published raw
+        self_check()
+        self._pack = JointStateWriter(BASE_FRAME, JOINT_NAMES, (len(JOINT_NAMES), 0, 0)).pack
+        self._raw_pub = raw_publish(self._pub)
         self._status = None
         self._last = None
         self.clamped = 0
@@ -72,10 +79,8 @@ class IkSolverNode(StageNode):
             self._publish(ns, self._last)
 
     def _publish(self, ns, theta):
-        m = self._msg
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
-        m.position = theta.tolist()
-        self._pub.publish(m)
+        sec, nsec = divmod(ns, 1_000_000_000)
+        self._raw_pub(self._pack(sec, nsec, theta.tolist()))
 
 
 def main(args=None):

@@ -15,7 +15,9 @@ from sensor_msgs.msg import JointState
 
 from finger_core.errors import InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES
-from finger_ros.conversions import force_to_array, named_arrays
+from finger_ros.cdr import JointStateWriter, StampedDoublesWriter, self_check
+from finger_ros.conversions import (force_to_array, joint_state_converter, named_arrays,
+                                    raw_publish, stamped_converter)
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import LATCHED_QOS, STATE_QOS
@@ -39,6 +41,13 @@ def _force(msg, topic):
     return force_to_array(msg, topic)
 
 
+# the loop inputs as serialized messages (finger_ros.cdr): the same arrays and refusals
+_joints_raw = joint_state_converter(JOINT_NAMES, fields=('position', 'velocity'),
+                                    required=('position', 'velocity'))
+_force_raw = stamped_converter(WrenchStamped, 6, ('', BASE_FRAME),
+                               lambda v: np.array(v[:3]), _force)
+
+
 class ImpedanceControllerNode(StageNode):
     def __init__(self, **kwargs):
         super().__init__('impedance_controller', **kwargs)
@@ -52,14 +61,17 @@ class ImpedanceControllerNode(StageNode):
         self._pub_thd = self.create_publisher(JointState, '/joint_desired', STATE_QOS)
         self._pub_state = self.create_publisher(JointState, '~/adaptive_state', STATE_QOS)
         # the simulator publishes /joint_states, then /fingertip_wrench: wake on the second
-        self.add_input(JointState, '/joint_states', _joints, wake=False)
-        self.add_input(WrenchStamped, '/fingertip_wrench', _force)
+        self.add_input(JointState, '/joint_states', _joints_raw, wake=False, raw=True)
+        self.add_input(WrenchStamped, '/fingertip_wrench', _force_raw, raw=True)
         self.create_subscription(WrenchStamped, '/desired_wrench', self._on_desired, LATCHED_QOS)
-        self._m_xr, self._m_xd, self._m_thd, self._m_state = (PointStamped(), PointStamped(),
-                                                              JointState(), JointState())
-        for m in (self._m_xr, self._m_xd, self._m_thd, self._m_state):
-            m.header.frame_id = BASE_FRAME
-        self._m_thd.name = list(JOINT_NAMES)
+        # outputs packed as serialized messages (finger_ros.cdr), published raw
+        self_check()
+        self._point = StampedDoublesWriter(BASE_FRAME, 3).pack
+        self._thd = JointStateWriter(BASE_FRAME, JOINT_NAMES, (len(JOINT_NAMES), 0, 0)).pack
+        self._state_pack = None
+        self._raw_xr, self._raw_xd, self._raw_thd, self._raw_state = (
+            raw_publish(self._pub_xr), raw_publish(self._pub_xd), raw_publish(self._pub_thd),
+            raw_publish(self._pub_state))
         self._state_layout = None
         self._last = None
         self.get_logger().info(f'force law {self._params.value.controller!r}, '
@@ -87,17 +99,11 @@ class ImpedanceControllerNode(StageNode):
 
     def _publish(self, ns, out):
         sec, nsec = divmod(ns, 1_000_000_000)
-        for m in (self._m_xr, self._m_xd, self._m_thd, self._m_state):
-            m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
         # Xr first: the IK solver waits for it; the monitoring topics follow
-        p = self._m_xr.point
-        p.x, p.y, p.z = out.xr.tolist()
-        self._pub_xr.publish(self._m_xr)
-        p = self._m_xd.point
-        p.x, p.y, p.z = out.xd.tolist()
-        self._pub_xd.publish(self._m_xd)
-        self._m_thd.position = out.theta_d.tolist()
-        self._pub_thd.publish(self._m_thd)
+        point = self._point
+        self._raw_xr(point(sec, nsec, *out.xr.tolist()))
+        self._raw_xd(point(sec, nsec, *out.xd.tolist()))
+        self._raw_thd(self._thd(sec, nsec, out.theta_d.tolist()))
         state = out.state
         layout = tuple((key, np.size(v)) for key, v in state.items())
         if layout != self._state_layout:
@@ -108,13 +114,12 @@ class ImpedanceControllerNode(StageNode):
                     names += [f'{key}_{a}' for a in AXES]
                 else:
                     names += [key] if size == 1 else [f'{key}_{i}' for i in range(size)]
-            self._m_state.name = names
+            self._state_pack = JointStateWriter(BASE_FRAME, names, (len(names), 0, 0)).pack
             self._state_layout = layout
         values = self.stage.fd.tolist()
         for v in state.values():
             values += np.atleast_1d(v).tolist()
-        self._m_state.position = values
-        self._pub_state.publish(self._m_state)
+        self._raw_state(self._state_pack(sec, nsec, values))
 
 
 def main(args=None):

@@ -9,7 +9,8 @@ from __future__ import annotations
 from sensor_msgs.msg import JointState
 
 from finger_core.geometry import JOINT_NAMES, TENDON_NAMES
-from finger_ros.conversions import named_arrays
+from finger_ros.cdr import JointStateWriter, self_check
+from finger_ros.conversions import joint_state_converter, named_arrays, raw_publish
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import COMMAND_QOS, STATE_QOS
@@ -24,6 +25,14 @@ def _joints(msg, topic):
     return named_arrays(msg, JOINT_NAMES, topic, fields=('position',))['position']
 
 
+# the same for the serialized message (finger_ros.cdr): the same array and refusals
+_joints_to_list = joint_state_converter(JOINT_NAMES, fields=('position',))
+
+
+def _joints_raw(data, topic):
+    return _joints_to_list(data, topic)[0]
+
+
 class TendonControllerNode(StageNode):
     def __init__(self, **kwargs):
         super().__init__('tendon_controller', **kwargs)
@@ -32,11 +41,13 @@ class TendonControllerNode(StageNode):
         self._params = DataclassParameters(self, TendonControllerParams, on_change=self._on_params)
         self.controller = TendonPositionController(self._params.value)
         self._pub = self.create_loop_publisher(JointState, '/tendon_commands', COMMAND_QOS)
-        self.add_input(JointState, '/joint_reference', _joints)
+        self.add_input(JointState, '/joint_reference', _joints_raw, raw=True)
         # /joint_states of a step always precedes the /joint_reference computed from it
-        self.add_input(JointState, '/joint_states', _joints, wake=False)
-        self._msg = JointState()
-        self._msg.name = list(TENDON_NAMES)
+        self.add_input(JointState, '/joint_states', _joints_raw, wake=False, raw=True)
+        # the output packed as a serialized message (finger_ros.cdr), published raw
+        self_check()
+        self._pack = JointStateWriter('', TENDON_NAMES, (len(TENDON_NAMES), 0, 0)).pack
+        self._raw_pub = raw_publish(self._pub)
         self._last = None
 
     def _on_params(self, new):
@@ -55,10 +66,8 @@ class TendonControllerNode(StageNode):
             self._publish(ns, self._last)
 
     def _publish(self, ns, s):
-        m = self._msg
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
-        m.position = s.tolist()
-        self._pub.publish(m)
+        sec, nsec = divmod(ns, 1_000_000_000)
+        self._raw_pub(self._pack(sec, nsec, s.tolist()))
 
 
 def main(args=None):
