@@ -46,7 +46,8 @@ from typing import Iterable, Mapping, Sequence
 import yaml
 from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metadata, Schema
+from mcap.records import (Channel, Chunk, DataEnd, Footer, Header, Message, MessageIndex, Metadata,
+                          Schema)
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
@@ -330,6 +331,50 @@ def _write_metadata_yaml(bag_dir: Path, metadata: dict) -> None:
 # Writing
 # --------------------------------------------------------------------------------------
 
+_MESSAGE_HEAD = struct.Struct('<BQHIQQ')  # opcode, record length, channel, sequence, times
+_MESSAGE_OPCODE = 0x05                      # mcap.opcode.Opcode.MESSAGE
+
+
+class _LeanWriter(Writer):
+    """``mcap.writer.Writer`` whose ``add_message`` appends the Message record to the chunk
+    in progress with one ``struct.pack`` (the stock path builds a ``Message`` and writes each
+    field through the record builder: ~40 Python calls, the recorder's largest cost per
+    message). The bytes and the bookkeeping (statistics, the chunk's time range and message
+    index) are exactly the stock writer's: test_bag.py writes the same messages with both
+    and compares the files byte for byte. Falls back to the stock method when chunking is
+    off or the installed mcap lacks the attributes used here."""
+
+    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
+                    sequence: int = 0):
+        cb = getattr(self, '_Writer__chunk_builder', None)
+        stats = getattr(self, '_Writer__statistics', None)
+        buf = getattr(getattr(cb, 'record_writer', None), '_buffer', None)
+        if buf is None or stats is None:
+            return super().add_message(channel_id, log_time, data, publish_time, sequence)
+        if stats.message_count == 0 or log_time < stats.message_start_time:
+            stats.message_start_time = log_time
+        if log_time > stats.message_end_time:
+            stats.message_end_time = log_time
+        stats.channel_message_counts[channel_id] += 1
+        stats.message_count += 1
+        if cb.num_messages == 0 or log_time < cb.message_start_time:
+            cb.message_start_time = log_time
+        if log_time > cb.message_end_time:
+            cb.message_end_time = log_time
+        index = cb.message_indices.get(channel_id)
+        if not index:
+            index = cb.message_indices[channel_id] = MessageIndex(channel_id=channel_id,
+                                                                  records=[])
+        offset = buf.tell()
+        index.records.append((log_time, offset))
+        cb.num_messages += 1
+        buf.write(_MESSAGE_HEAD.pack(_MESSAGE_OPCODE, 22 + len(data), channel_id, sequence,
+                                     log_time, publish_time))
+        buf.write(data)
+        if offset + 31 + len(data) > self._Writer__chunk_size:
+            self._Writer__finalize_chunk()
+
+
 class _UnbufferedFile:
     """Write-only stream for ``mcap.writer.Writer``: every write() goes straight to the OS.
 
@@ -420,7 +465,7 @@ class BagWriter:
                     '(choose another output directory)') from None
         self.file_name = _file_name or f'{self.path.name}_0.mcap'
         self._file = _UnbufferedFile(self.path / (self.file_name + _write_suffix))
-        self._mcap = Writer(self._file, chunk_size=int(chunk_size),
+        self._mcap = _LeanWriter(self._file, chunk_size=int(chunk_size),
                             compression=CompressionType.ZSTD)
         self._mcap.start(profile='ros2', library=LIBRARY)
         self.chunk_size = int(chunk_size)
