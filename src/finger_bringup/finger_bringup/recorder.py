@@ -73,13 +73,8 @@ _WAIT_TIMEOUT_NS = 10_000_000  # longest wait for data before looking at every q
 _HOUSEKEEPING_PERIOD = 0.1  # s: signals, services (parameters), chunk_interval, status
 # After a wake-up, wait this long (s) before taking: the messages of one 1 ms step arrive
 # within a fraction of a millisecond, so they are taken in one pass (a third of the wake-ups
-# and ~15% less CPU than taking at once, measured with 12 topics at 1 kHz, with 0.5 ms).
-# 2 ms takes about two steps per pass at 1 kHz: per wake-up the wait set is refilled (13
-# subscriptions), every queue is looked at (an empty take each) and the loop sleeps twice,
-# so fewer wake-ups cut the recorder's CPU per step further (~360 -> ~270-340 µs in lockstep
-# at D = 2 on the loaded 2-core VM). Nothing waits for the recorder (keep-last 1000 queues:
-# a second at 1 kHz), so the delay costs no loop time.
-_BATCH_DELAY = 0.002
+# and ~15% less CPU than taking at once, measured with 12 topics at 1 kHz).
+_BATCH_DELAY = 0.0005
 _STATUS_PERIOD = 1.0
 
 
