@@ -4,7 +4,8 @@ import pytest
 from finger_core.coupling import dtheta4_dtheta3, fit_polynomial, theta4_from_theta3
 from finger_core.geometry import CouplingParams, FingerGeometry
 from finger_core.kinematics import (coupled_forward_kinematics, coupled_jacobian,
-                                    fk_transform, forward_kinematics, jacobian)
+                                    fk_transform, forward_kinematics, forward_kinematics_rate,
+                                    jacobian)
 
 RNG = np.random.default_rng(0)
 
@@ -49,6 +50,19 @@ def test_jacobian_matches_finite_differences():
         num = np.column_stack([(forward_kinematics(q + eps * e) - forward_kinematics(q - eps * e)) / (2 * eps)
                                for e in np.eye(4)])
         assert np.abs(jacobian(q) - num).max() < 1e-8
+
+
+def test_rate_is_fk_and_jacobian_times_joint_velocity_in_floats():
+    g = FingerGeometry(L4=0.025)
+    for q in random_q(200):
+        qd = RNG.normal(0.0, 3.0, 4)
+        x, xdot = forward_kinematics_rate(q.tolist(), tuple(qd.tolist()), g)
+        assert all(type(v) is float for v in x + xdot)
+        assert np.array_equal(np.array(x), forward_kinematics(q, g))      # the same Eq. 12
+        # J θ̇ summed in column order; numpy's matmul may round differently by an ulp
+        np.testing.assert_allclose(xdot, jacobian(q, g) @ qd, rtol=1e-13, atol=1e-17)
+    with pytest.raises(ValueError):
+        forward_kinematics_rate([0.0, 0.0, 0.0], [0.0] * 4)
 
 
 def test_coupled_jacobian_matches_finite_differences():
