@@ -114,7 +114,11 @@ def _leak(sigma: float, dt: float):
 
 
 class AdaptiveLaw:
-    """Eq. 11 on three axes: Δx (3,) u from e (3,) N and ẋ (3,) u/s, states g, kp, kv (3,)."""
+    """Eq. 11 on three axes: Δx (3,) u from e (3,) N and ẋ (3,) u/s, states g, kp, kv (3,).
+
+    Plain floats: ``step`` takes two sequences of 3 numbers; the states ``g``, ``kp``,
+    ``kv``, ``q``, ``dx`` are tuples of 3 floats.
+    """
 
     def __init__(self, p: AdaptiveParams):
         self.p = p
@@ -123,11 +127,11 @@ class AdaptiveLaw:
 
     def reset(self) -> None:
         p = self.p
-        self.g = np.full(3, p.g0)
-        self.kp = np.full(3, p.kp0)
-        self.kv = np.full(3, p.kv0)
-        self.q = np.zeros(3)
-        self.dx = np.zeros(3)
+        self.g = (float(p.g0),) * 3
+        self.kp = (float(p.kp0),) * 3
+        self.kv = (float(p.kv0),) * 3
+        self.q = (0.0, 0.0, 0.0)
+        self.dx = (0.0, 0.0, 0.0)
 
     def _coeffs(self, dt: float):
         if dt != self._dt:
@@ -136,24 +140,36 @@ class AdaptiveLaw:
             self._dt = dt
         return self._c
 
-    def step(self, e: np.ndarray, xdot: np.ndarray, dt: float, adapt: bool = True) -> np.ndarray:
-        """Eq. 11: one period. ``e`` (3,) N, ``xdot`` (3,) u/s, ``dt`` s -> Δx (3,) u.
+    def step(self, e, xdot, dt: float, adapt: bool = True) -> tuple:
+        """Eq. 11: one period. ``e`` (3,) N, ``xdot`` (3,) u/s, ``dt`` s -> Δx (3 floats, u).
 
         With ``adapt=False`` (gate closed) g, kp, kv are frozen; Δx uses the frozen values.
         """
         p = self.p
-        q = p.omega_p * e - p.omega_v * xdot
+        wp, wv = p.omega_p, p.omega_v
         if adapt:
             (a1, b1), (a2, b2), (a3, b3) = self._coeffs(dt)
-            self.g = a1 * self.g + b1 * (p.alpha1 * q)
-            self.kp = a2 * self.kp + b2 * (p.beta1 * q * e)
-            self.kv = a3 * self.kv + b3 * (-p.lambda1 * q * xdot)
-            if p.project:
-                np.clip(self.kp, 0.0, p.kp_max, out=self.kp)
-                np.clip(self.kv, 0.0, p.kv_max, out=self.kv)
-        self.q = q
-        self.dx = self.g + self.kp * e - self.kv * xdot
-        return self.dx
+            al, be, la = p.alpha1, p.beta1, -p.lambda1
+            project, kp_max, kv_max = p.project, p.kp_max, p.kv_max
+        q, g, kp, kv, dx = [], [], [], [], []
+        for ek, vk, gk, pk, wk in zip(e, xdot, self.g, self.kp, self.kv):
+            qk = wp * ek - wv * vk
+            if adapt:
+                gk = a1 * gk + b1 * (al * qk)
+                pk = a2 * pk + b2 * (be * qk * ek)
+                wk = a3 * wk + b3 * (la * qk * vk)
+                if project:
+                    pk = min(max(pk, 0.0), kp_max)
+                    wk = min(max(wk, 0.0), kv_max)
+            q.append(qk)
+            g.append(gk)
+            kp.append(pk)
+            kv.append(wk)
+            dx.append(gk + pk * ek - wk * vk)
+        self.g, self.kp, self.kv = tuple(g), tuple(kp), tuple(kv)
+        self.q = tuple(q)
+        self.dx = dx = tuple(dx)
+        return dx
 
     def steady_state(self, e: np.ndarray) -> dict:
         """Equilibrium of Eq. 11 for a constant error ``e`` (3,) N and ẋ = 0 (needs σ > 0).
@@ -199,7 +215,7 @@ class AdaptiveImpedanceController(ForceController):
     def _step(self, e, x, xdot, dt, active):
         xf = self.filter.step(e, dt)
         dx = self.law.step(e, xdot, dt, adapt=active)
-        return xf + dx
+        return (xf[0] + dx[0], xf[1] + dx[1], xf[2] + dx[2])
 
     def _set_params(self, p):
         self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)
@@ -208,5 +224,6 @@ class AdaptiveImpedanceController(ForceController):
 
     def _state(self):
         u, law = self._u, self.law
-        return {'xf': self.filter.y * u, 'dx': law.dx * u, 'g': law.g * u, 'kp': law.kp * u,
-                'kv': law.kv.copy(), 'q': law.q.copy()}
+        return {'xf': [v * u for v in self.filter.y], 'dx': [v * u for v in law.dx],
+                'g': [v * u for v in law.g], 'kp': [v * u for v in law.kp], 'kv': law.kv,
+                'q': law.q}

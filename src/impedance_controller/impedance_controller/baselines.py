@@ -27,8 +27,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from .common import ForceController, check_common, require
 from .impedance import (ClassicalImpedanceController, ImpedanceFilter, ImpedanceParams,
                         check_impedance_fields)
@@ -85,30 +83,32 @@ class JungAdaptiveImpedanceController(ForceController):
 
     def __init__(self, params: JungParams = JungParams()):
         self.filter = ImpedanceFilter(params.Md, params.Bd, params.Kd, params.discretization)
-        self._b = np.asarray(params.Bd, dtype=float)
+        self._b = tuple(float(v) for v in params.Bd)
         super().__init__(params)
 
     def _reset(self):
         self.filter.reset()
-        self.phi = np.zeros(3)
-        self._e_prev = np.zeros(3)
-        self._out = np.zeros(3)
+        self.phi = (0.0, 0.0, 0.0)
+        self._e_prev = (0.0, 0.0, 0.0)
+        self._out = (0.0, 0.0, 0.0)
 
     def _step(self, e, x, xdot, dt, active):
         if not active:
-            self._e_prev = np.zeros(3)
+            self._e_prev = (0.0, 0.0, 0.0)
             return self._out
-        self.phi = self.phi + self.params.eta * self._e_prev / self._b
+        eta = self.params.eta
+        self.phi = phi = tuple(f + eta * ep / b for f, ep, b in zip(self.phi, self._e_prev, self._b))
         self._e_prev = e
-        self._out = self.filter.step(e + self._b * self.phi, dt)
+        self._out = self.filter.step(tuple(ek + b * f for ek, b, f in zip(e, self._b, phi)), dt)
         return self._out
 
     def _state(self):
-        return {'xf': self._out * self._u, 'phi': self.phi * self._u}
+        u = self._u
+        return {'xf': [v * u for v in self._out], 'phi': [v * u for v in self.phi]}
 
     def _set_params(self, p):
         self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)
-        self._b = np.asarray(p.Bd, dtype=float)
+        self._b = tuple(float(v) for v in p.Bd)
 
 
 @dataclass(frozen=True)
@@ -166,32 +166,35 @@ class SerajiAdaptiveAdmittanceController(ForceController):
 
     def _reset(self):
         p = self.params
-        self.d_int = np.full(3, p.d0)      # d0 + δ1 ∫ q
-        self.kp_int = np.full(3, p.kp0)    # kp0 + α1 ∫ q e
-        self.kd_int = np.full(3, p.kd0)    # kd0 + γ1 ∫ q ė
-        self.d, self.kp, self.kd = self.d_int.copy(), self.kp_int.copy(), self.kd_int.copy()
-        self.e_dot = np.zeros(3)
-        self.q = np.zeros(3)
+        self.d_int = (float(p.d0),) * 3      # d0 + δ1 ∫ q
+        self.kp_int = (float(p.kp0),) * 3    # kp0 + α1 ∫ q e
+        self.kd_int = (float(p.kd0),) * 3    # kd0 + γ1 ∫ q ė
+        self.d, self.kp, self.kd = self.d_int, self.kp_int, self.kd_int
+        self.e_dot = (0.0, 0.0, 0.0)
+        self.q = (0.0, 0.0, 0.0)
         self._e_prev = None
-        self._out = np.zeros(3)
+        self._out = (0.0, 0.0, 0.0)
 
     def _step(self, e, x, xdot, dt, active):
         p = self.params
         if self._e_prev is not None:
             a = math.exp(-dt / p.tau_d)
-            self.e_dot = a * self.e_dot + (1.0 - a) * (e - self._e_prev) / dt
+            b = 1.0 - a
+            self.e_dot = tuple(a * v + b * (ek - ep) / dt
+                               for v, ek, ep in zip(self.e_dot, e, self._e_prev))
         self._e_prev = e
         ed = self.e_dot
-        q = p.w_p * e + p.w_d * ed
+        q = tuple(p.w_p * ek + p.w_d * v for ek, v in zip(e, ed))
         if active:
-            self.d_int = self.d_int + dt * p.delta1 * q
-            self.kp_int = self.kp_int + dt * p.alpha1 * q * e
-            self.kd_int = self.kd_int + dt * p.gamma1 * q * ed
-        self.d = self.d_int + p.delta2 * q
-        self.kp = self.kp_int + p.alpha2 * q * e
-        self.kd = self.kd_int + p.gamma2 * q * ed
+            c1, c2, c3 = dt * p.delta1, dt * p.alpha1, dt * p.gamma1
+            self.d_int = tuple(s + c1 * qk for s, qk in zip(self.d_int, q))
+            self.kp_int = tuple(s + c2 * qk * ek for s, qk, ek in zip(self.kp_int, q, e))
+            self.kd_int = tuple(s + c3 * qk * v for s, qk, v in zip(self.kd_int, q, ed))
+        self.d = tuple(s + p.delta2 * qk for s, qk in zip(self.d_int, q))
+        self.kp = tuple(s + p.alpha2 * qk * ek for s, qk, ek in zip(self.kp_int, q, e))
+        self.kd = tuple(s + p.gamma2 * qk * v for s, qk, v in zip(self.kd_int, q, ed))
         self.q = q
-        self._out = self.d + self.kp * e + self.kd * ed
+        self._out = tuple(d + kp * ek + kd * v for d, kp, ek, kd, v in zip(self.d, self.kp, e, self.kd, ed))
         return self._out
 
     def _set_params(self, p):
@@ -199,5 +202,5 @@ class SerajiAdaptiveAdmittanceController(ForceController):
 
     def _state(self):
         u = self._u
-        return {'d': self.d * u, 'kp': self.kp * u, 'kd': self.kd * u, 'e_dot': self.e_dot.copy(),
-                'q': self.q.copy()}
+        return {'d': [v * u for v in self.d], 'kp': [v * u for v in self.kp],
+                'kd': [v * u for v in self.kd], 'e_dot': self.e_dot, 'q': self.q}

@@ -34,17 +34,44 @@ GATE_MODES = ('contact', 'none')
 DIAGONAL_KEYS = ('Md', 'Bd', 'Kd')
 
 
-def vec3(value, name: str) -> np.ndarray:
-    """``value`` as a finite float array of shape (3,); InputError naming ``name`` otherwise."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f'{name}: not a numeric array: {value!r}') from None
-    if a.shape != (3,):
-        raise InputError(f'{name}: expected shape (3,), got {a.shape}')
-    if not np.all(np.isfinite(a)):
-        raise InputError(f'{name}: non-finite value in {a.tolist()}')
-    return a
+_isfinite = math.isfinite
+_ZERO3 = (0.0, 0.0, 0.0)
+_F64 = np.dtype(float)
+
+
+def floats(value, n: int, name: str) -> tuple:
+    """``value`` (shape (n,): an array, list or tuple of numbers) as a tuple of ``n`` finite
+    Python floats; InputError naming ``name`` for another shape, a non-number or NaN/±Inf.
+
+    The common cases (a float64 array of shape (n,), a list or tuple of n numbers) are
+    converted without building an array; anything else goes through ``np.asarray``.
+    """
+    tv = type(value)
+    out = None
+    if tv is np.ndarray and value.shape == (n,) and value.dtype == _F64:
+        out = tuple(value.tolist())
+    elif (tv is tuple or tv is list) and len(value) == n:
+        try:
+            out = tuple(map(float, value))
+        except (TypeError, ValueError):
+            pass                            # let np.asarray name the problem
+    if out is None:
+        try:
+            a = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f'{name}: not a numeric array: {value!r}') from None
+        if a.shape != (n,):
+            raise InputError(f'{name}: expected shape ({n},), got {a.shape}')
+        out = tuple(a.tolist())
+    # a finite sum means finite values; a non-finite one may be an overflow: check each
+    if not _isfinite(sum(out)) and not all(map(_isfinite, out)):
+        raise InputError(f'{name}: non-finite value in {list(out)}')
+    return out
+
+
+def vec3(value, name: str) -> tuple:
+    """``value`` as 3 finite floats (a tuple, see ``floats``); InputError naming ``name``."""
+    return floats(value, 3, name)
 
 
 def check_dt(dt) -> float:
@@ -137,8 +164,9 @@ class ContactGate:
     def reset(self) -> None:
         self.active = False
 
-    def update(self, fe: np.ndarray) -> bool:
-        n = math.sqrt(float(fe[0]) ** 2 + float(fe[1]) ** 2 + float(fe[2]) ** 2)
+    def update(self, fe) -> bool:
+        """New measurement ``fe`` (3 floats, N); returns whether in contact."""
+        n = math.sqrt(fe[0] ** 2 + fe[1] ** 2 + fe[2] ** 2)
         if self.active:
             self.active = not (n < self.off)
         else:
@@ -161,19 +189,28 @@ class ForceController:
       disables this); ``gate='none'``: always.
 
     Output: ``xr = xd + u * offset`` (3,) m.
+
+    Inside a step every (3,) signal is a tuple of 3 Python floats (``_step`` receives and
+    returns such tuples): numpy calls on (3,) arrays cost more than their arithmetic.
+    ``step`` takes and returns arrays; ``step_floats`` is the same step on tuples whose
+    values are already known to be finite (the impedance node's stage).
     """
 
     name = 'base'
 
     def __init__(self, params):
         self.params = params
-        self._u = LENGTH_UNITS[params.length_unit]
-        self._sign = float(params.force_sign)
+        self._adopt(params)
         gate = getattr(params, 'gate', 'none')
         self._gate = None if gate == 'none' else ContactGate(params.contact_on, params.contact_off)
-        self._rest = getattr(params, 'rest_speed', 0.0)
-        self._last = {}
+        self._last = ()
         self.reset()
+
+    def _adopt(self, params) -> None:
+        self._u = LENGTH_UNITS[params.length_unit]
+        self._inv_u = 1.0 / self._u
+        self._sign = float(params.force_sign)
+        self._rest = getattr(params, 'rest_speed', 0.0)
 
     def set_params(self, params) -> None:
         """New gains while running, keeping the internal state (integrators, filter, gate).
@@ -186,14 +223,12 @@ class ForceController:
                               f'got {type(params).__name__}')
         old = self.params
         self.params = params
-        self._u = LENGTH_UNITS[params.length_unit]
-        self._sign = float(params.force_sign)
+        self._adopt(params)
         if self._gate is not None and getattr(params, 'gate', 'none') != 'none':
             self._gate.on, self._gate.off = float(params.contact_on), float(params.contact_off)
         else:
             gate = getattr(params, 'gate', 'none')
             self._gate = None if gate == 'none' else ContactGate(params.contact_on, params.contact_off)
-        self._rest = getattr(params, 'rest_speed', 0.0)
         if (params.length_unit, params.force_sign) != (old.length_unit, old.force_sign):
             self._set_params(params)
             self.reset()
@@ -205,8 +240,7 @@ class ForceController:
         if self._gate is not None:
             self._gate.reset()
         self._moved = False
-        self._last = {'e': np.zeros(3), 'offset': np.zeros(3), 'contact': np.zeros(1),
-                      'active': np.zeros(1)}
+        self._last = (_ZERO3, _ZERO3, False, False)
         self._reset()
 
     def step(self, fd, fe, xd, xe, xd_dot, xe_dot, dt) -> np.ndarray:
@@ -216,47 +250,62 @@ class ForceController:
         measured fingertip position; ``xd_dot``, ``xe_dot`` (3,) m/s; ``dt`` s. Malformed or
         non-finite input raises ``finger_core.errors.InputError`` and leaves the state unchanged.
         """
-        fd = vec3(fd, 'fd')
-        fe = vec3(fe, 'fe')
-        xd = vec3(xd, 'xd')
-        xe = vec3(xe, 'xe')
-        xd_dot = vec3(xd_dot, 'xd_dot')
-        xe_dot = vec3(xe_dot, 'xe_dot')
-        dt = check_dt(dt)
-        e = self._sign * (fd - fe)
-        inv_u = 1.0 / self._u
-        x = (xe - xd) * inv_u
-        xdot = (xe_dot - xd_dot) * inv_u
+        args = (vec3(fd, 'fd'), vec3(fe, 'fe'), vec3(xd, 'xd'), vec3(xe, 'xe'),
+                vec3(xd_dot, 'xd_dot'), vec3(xe_dot, 'xe_dot'), check_dt(dt))
+        return np.array(self.step_floats(*args))
+
+    def step_floats(self, fd, fe, xd, xe, xd_dot, xe_dot, dt: float) -> tuple:
+        """``step`` on validated input: each (3,) signal a sequence of 3 finite floats (SI, as
+        in ``step``), ``dt`` a float > 0 (s). Returns xr as a tuple of 3 floats (m). Nothing
+        is checked here: the caller guarantees the input (``vec3``, ``check_dt``)."""
+        s, iu = self._sign, self._inv_u
+        fd0, fd1, fd2 = fd
+        fe0, fe1, fe2 = fe
+        d0, d1, d2 = xd
+        v0, v1, v2 = xd_dot
+        ex0, ex1, ex2 = xe
+        w0, w1, w2 = xe_dot
+        e = (s * (fd0 - fe0), s * (fd1 - fe1), s * (fd2 - fe2))
+        x = ((ex0 - d0) * iu, (ex1 - d1) * iu, (ex2 - d2) * iu)
+        xdot = ((w0 - v0) * iu, (w1 - v1) * iu, (w2 - v2) * iu)
         if self._gate is None:
             contact = active = True
         else:
             contact = self._gate.update(fe)
             active = contact
             if self._rest > 0.0:
-                moving = math.sqrt(float(xd_dot @ xd_dot)) > self._rest
+                moving = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2) > self._rest
                 self._moved = self._moved or moving
                 active = contact or (self._moved and not moving)
-        offset = self._step(e, x, xdot, dt, active)
-        self._last = {'e': e, 'offset': offset * self._u, 'contact': np.array([float(contact)]),
-                      'active': np.array([float(active)])}
-        return xd + offset * self._u
+        o0, o1, o2 = self._step(e, x, xdot, dt, active)
+        u = self._u
+        offset = (o0 * u, o1 * u, o2 * u)
+        self._last = (e, offset, contact, active)
+        return (d0 + offset[0], d1 + offset[1], d2 + offset[2])
 
     def state(self) -> dict:
-        """Monitoring signals, SI: ``e`` (3,) N applied-force error, ``offset`` (3,) m = xr - xd,
-        ``contact`` (1,) 0/1 gate on |Fe|, ``active`` (1,) 0/1 adaptation enabled, plus the
-        law's own internal states (see the subclass)."""
-        out = dict(self._last)
-        out.update(self._state())
-        return {k: np.array(v, dtype=float) for k, v in out.items()}
+        """Monitoring signals, SI, each a float array: ``e`` (3,) N applied-force error,
+        ``offset`` (3,) m = xr - xd, ``contact`` (1,) 0/1 gate on |Fe|, ``active`` (1,) 0/1
+        adaptation enabled, plus the law's own internal states (see the subclass)."""
+        e, offset, contact, active = self._last
+        out = {'e': np.array(e), 'offset': np.array(offset),
+               'contact': np.array([1.0 if contact else 0.0]),
+               'active': np.array([1.0 if active else 0.0])}
+        for k, v in self._state().items():
+            out[k] = np.array(v)
+        return out
 
     # -- to implement --------------------------------------------------------------------
     def _reset(self) -> None:
         raise NotImplementedError
 
-    def _step(self, e, x, xdot, dt, active) -> np.ndarray:
+    def _step(self, e, x, xdot, dt, active) -> tuple:
+        """``e`` (3 floats, N), ``x`` (u), ``xdot`` (u/s), ``dt`` (s), ``active`` -> the
+        offset Xr - Xd as 3 floats (u)."""
         raise NotImplementedError
 
     def _state(self) -> dict:
+        """The law's states, SI: name -> a sequence of floats."""
         return {}
 
     def _set_params(self, params) -> None:

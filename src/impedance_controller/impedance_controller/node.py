@@ -9,7 +9,6 @@ error, g_x.., kp_x.., kv_x.., ...).
 """
 from __future__ import annotations
 
-import numpy as np
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from sensor_msgs.msg import JointState
 
@@ -98,8 +97,8 @@ class ImpedanceControllerNode(StageNode):
         self._pub_xd.publish(self._m_xd)
         self._m_thd.position = out.theta_d.tolist()
         self._pub_thd.publish(self._m_thd)
-        state = out.state
-        layout = tuple((key, np.size(v)) for key, v in state.items())
+        state = out.state          # dict of 1-D float arrays (ForceController.state)
+        layout = tuple((key, v.size) for key, v in state.items())
         if layout != self._state_layout:
             # the entry names depend only on the law's keys and sizes: built once per law
             names = ['fd_x', 'fd_y', 'fd_z']
@@ -112,7 +111,7 @@ class ImpedanceControllerNode(StageNode):
             self._state_layout = layout
         values = self.stage.fd.tolist()
         for v in state.values():
-            values += np.atleast_1d(v).tolist()
+            values += v.tolist()
         self._m_state.position = values
         self._pub_state.publish(self._m_state)
 

@@ -1,16 +1,21 @@
 """One control step of the impedance-controller node, ROS-free (shared by the node and the
 embedded runner): trajectory θd(t) -> Xd = FK(θd) (Eq. 12), Xe = FK(θe), then the selected
-force law (Eqs. 7-11 or a baseline) gives Xr."""
+force law (Eqs. 7-11 or a baseline) gives Xr.
+
+The step runs on plain floats (numpy calls on (3,)/(4,) arrays cost more than their
+arithmetic); its inputs are validated once here, its outputs are arrays."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
+from typing import NamedTuple
 
 import numpy as np
 
-from finger_core.errors import ConfigError, InputError
+from finger_core.errors import ConfigError
 from finger_core.geometry import FingerGeometry
-from finger_core.kinematics import forward_kinematics, jacobian
+from finger_core.kinematics import forward_kinematics_rate
 
+from .common import check_dt, floats, vec3
 from .controller import CONTROLLERS
 from .trajectory import MinJerkTrajectory, TrajectoryParams
 
@@ -50,13 +55,13 @@ class ImpedanceNodeParams:
 assert {f.name for f in fields(ImpedanceNodeParams)} >= set(CONTROLLERS)
 
 
-@dataclass(frozen=True)
-class ImpedanceOutput:
+class ImpedanceOutput(NamedTuple):
+    """One step's outputs (immutable; a named tuple: cheaper to build than a dataclass)."""
     xr: np.ndarray        # (3,) m reference fingertip position
     xd: np.ndarray        # (3,) m desired fingertip position
     theta_d: np.ndarray   # (4,) rad desired joints
     xe: np.ndarray        # (3,) m measured fingertip position
-    state: dict           # the law's monitoring signals
+    state: dict           # the law's monitoring signals (ForceController.state())
 
 
 class ImpedanceStage:
@@ -64,22 +69,24 @@ class ImpedanceStage:
 
     def __init__(self, params: ImpedanceNodeParams, control_dt: float,
                  geometry: FingerGeometry = FingerGeometry()):
-        self.control_dt = float(control_dt)
+        self.control_dt = check_dt(control_dt)
         self.geometry = geometry
-        self.fd = np.asarray(params.desired_force, dtype=float)
+        self._set_fd(params.desired_force)
         self.params = params
         self.trajectory = MinJerkTrajectory(params.trajectory, geometry)
         cls = CONTROLLERS[params.controller][0]
         self.law = cls(params.law_params())
 
+    def _set_fd(self, fd):
+        self._fd = vec3(fd, 'desired force')
+        self.fd = np.array(self._fd)      # (3,) N, the Fd in use (read by the node and runners)
+
     def reset(self):
         self.law.reset()
 
     def set_desired_force(self, fd):
-        fd = np.asarray(fd, dtype=float)
-        if fd.shape != (3,) or not np.all(np.isfinite(fd)):
-            raise InputError(f'desired force must be 3 finite numbers, got {fd!r}')
-        self.fd = fd
+        """New Fd (3,) N; InputError (Fd unchanged) unless 3 finite numbers."""
+        self._set_fd(fd)
 
     def set_params(self, params: ImpedanceNodeParams):
         """New gains while running. The same law keeps its internal state (integrators,
@@ -91,16 +98,23 @@ class ImpedanceStage:
         else:
             self.law = CONTROLLERS[params.controller][0](params.law_params())
         if tuple(params.desired_force) != tuple(self.params.desired_force):
-            self.fd = np.asarray(params.desired_force, dtype=float)
+            self._set_fd(params.desired_force)
         self.params = params
 
     def step(self, k: int, theta_e, theta_e_dot, fe) -> ImpedanceOutput:
-        t = k * self.control_dt
-        theta_d, theta_d_dot = self.trajectory.joints(t)
+        """Step ``k`` (t = k·control_dt) from θe (4,) rad, θ̇e (4,) rad/s and Fe (3,) N.
+
+        Malformed or non-finite input raises ``finger_core.errors.InputError`` and leaves
+        the law's state unchanged."""
+        theta_e = floats(theta_e, 4, 'theta_e')
+        theta_e_dot = floats(theta_e_dot, 4, 'theta_e_dot')
+        fe = vec3(fe, 'fe')
         g = self.geometry
-        xd = forward_kinematics(theta_d, g)
-        xd_dot = jacobian(theta_d, g) @ theta_d_dot
-        xe = forward_kinematics(theta_e, g)
-        xe_dot = jacobian(theta_e, g) @ np.asarray(theta_e_dot, dtype=float)
-        xr = self.law.step(self.fd, fe, xd, xe, xd_dot, xe_dot, self.control_dt)
-        return ImpedanceOutput(xr, xd, theta_d, xe, self.law.state())
+        # finite θe, θ̇e give a finite Xe, Ẋe (|J| < L0 + ... + L4 < 1 m: no overflow), so
+        # the law's own checks are not repeated (step_floats)
+        xe, xe_dot = forward_kinematics_rate(theta_e, theta_e_dot, g)
+        theta_d, theta_d_dot = self.trajectory.joints(k * self.control_dt)
+        xd, xd_dot = forward_kinematics_rate(theta_d, theta_d_dot, g)
+        xr = self.law.step_floats(self._fd, fe, xd, xe, xd_dot, xe_dot, self.control_dt)
+        return ImpedanceOutput(np.array(xr), np.array(xd), np.array(theta_d), np.array(xe),
+                               self.law.state())

@@ -14,7 +14,7 @@ import numpy as np
 from finger_core.coupling import dtheta4_dtheta3, theta4_from_theta3
 from finger_core.errors import ConfigError, InputError
 from finger_core.geometry import CouplingParams, FingerGeometry
-from finger_core.kinematics import forward_kinematics, jacobian
+from finger_core.kinematics import forward_kinematics_rate
 
 from .common import require
 
@@ -69,7 +69,11 @@ class TrajectoryParams:
 
 
 class MinJerkTrajectory:
-    """θd(t), θ̇d(t) (4,) and Xd(t) = FK(θd) (Eq. 12), Ẋd = J(θd) θ̇d, for ``TrajectoryParams``."""
+    """θd(t), θ̇d(t) (4,) and Xd(t) = FK(θd) (Eq. 12), Ẋd = J(θd) θ̇d, for ``TrajectoryParams``.
+
+    ``joints`` and ``cartesian`` return tuples of plain floats (the impedance node's per-step
+    path); ``sample`` returns arrays.
+    """
 
     def __init__(self, params: TrajectoryParams = TrajectoryParams(),
                  geometry: FingerGeometry = FingerGeometry(),
@@ -77,34 +81,46 @@ class MinJerkTrajectory:
         self.params = params
         self.geometry = geometry
         self.coupling = coupling
-        self._q0 = np.array(params.theta0)
-        self._dq = np.array(params.theta_final) - self._q0
+        self._q0 = tuple(params.theta0)
+        self._dq = tuple(b - a for a, b in zip(params.theta0, params.theta_final))
+        # before and after the motion θd is constant: computed once, by the same code
+        self._ends = (self._at(0.0), self._at(1.0))
+
+    def _at(self, tau: float):
+        """θd, θ̇d (4-tuples of floats) at normalized time ``tau`` = (t - t_start)/duration."""
+        s, ds, _ = min_jerk(tau)
+        (q1, q2, q3), (d1, d2, d3) = self._q0, self._dq
+        r = ds / self.params.duration
+        q1, q2, q3 = q1 + s * d1, q2 + s * d2, q3 + s * d3
+        v3 = r * d3
+        c = self.coupling
+        return ((q1, q2, q3, theta4_from_theta3(q3, c)),
+                (r * d1, r * d2, v3, dtheta4_dtheta3(q3, c) * v3))
 
     def joints(self, t: float):
-        """θd (4,) rad and θ̇d (4,) rad/s at simulation time ``t`` (s); θ4 by Eq. 17."""
+        """θd and θ̇d, each a 4-tuple of floats (rad, rad/s), at simulation time ``t`` (s);
+        θ4 by Eq. 17."""
         t = float(t)
         if not math.isfinite(t):
             raise InputError(f't: non-finite time {t!r}')
         p = self.params
-        s, ds, _ = min_jerk((t - p.t_start) / p.duration)
-        q3 = self._q0 + s * self._dq
-        qd3 = (ds / p.duration) * self._dq
-        c = self.coupling
-        theta = np.array([q3[0], q3[1], q3[2], theta4_from_theta3(q3[2], c)])
-        theta_dot = np.array([qd3[0], qd3[1], qd3[2], dtheta4_dtheta3(q3[2], c) * qd3[2]])
-        return theta, theta_dot
+        tau = (t - p.t_start) / p.duration
+        if tau <= 0.0:
+            return self._ends[0]
+        if tau >= 1.0:
+            return self._ends[1]
+        return self._at(tau)
 
     __call__ = joints
 
     def cartesian(self, t: float):
-        """Xd (3,) m = FK(θd) (Eq. 12) and Ẋd (3,) m/s = J(θd) θ̇d at time ``t`` (s)."""
-        theta, theta_dot = self.joints(t)
-        return (forward_kinematics(theta, self.geometry),
-                jacobian(theta, self.geometry) @ theta_dot)
+        """Xd = FK(θd) (Eq. 12) and Ẋd = J(θd) θ̇d at time ``t`` (s), each a 3-tuple of floats
+        (m, m/s)."""
+        return forward_kinematics_rate(*self.joints(t), self.geometry)
 
     def sample(self, t: float) -> dict:
-        """Everything at time ``t``: ``theta``, ``theta_dot`` (4,), ``x``, ``x_dot`` (3,)."""
+        """Everything at time ``t`` as arrays: ``theta``, ``theta_dot`` (4,), ``x``, ``x_dot`` (3,)."""
         theta, theta_dot = self.joints(t)
-        return {'theta': theta, 'theta_dot': theta_dot,
-                'x': forward_kinematics(theta, self.geometry),
-                'x_dot': jacobian(theta, self.geometry) @ theta_dot}
+        x, x_dot = forward_kinematics_rate(theta, theta_dot, self.geometry)
+        return {'theta': np.array(theta), 'theta_dot': np.array(theta_dot),
+                'x': np.array(x), 'x_dot': np.array(x_dot)}

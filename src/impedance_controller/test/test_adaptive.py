@@ -191,8 +191,9 @@ def test_projection_keeps_gains_in_their_box():
     rng = np.random.default_rng(0)
     for _ in range(2000):
         law.step(rng.normal(0, 5, 3), rng.normal(0, 50, 3), 1e-3)
-        assert np.all(law.kp >= 0) and np.all(law.kp <= 1e-3)
-        assert np.all(law.kv >= 0) and np.all(law.kv <= 1e-3)
+        kp, kv = np.array(law.kp), np.array(law.kv)
+        assert np.all(kp >= 0) and np.all(kp <= 1e-3)
+        assert np.all(kv >= 0) and np.all(kv <= 1e-3)
 
 
 def test_bit_identical_and_reset(spring):

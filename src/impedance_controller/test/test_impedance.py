@@ -1,11 +1,14 @@
 """Eqs. 7-8: the discretized impedance filter against the continuous system; classical control."""
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from finger_core.errors import ConfigError, InputError
 from scipy import signal
 
-from impedance_controller.impedance import (ClassicalImpedanceController, ImpedanceFilter,
-                                            ImpedanceParams, discretize_impedance)
+from impedance_controller.impedance import (DISCRETIZATIONS, ClassicalImpedanceController,
+                                            ImpedanceFilter, ImpedanceParams, discretize_impedance)
 
 DT = 1e-3
 PAPER = (200.0, 3000.0, 100.0)            # Section 4.1, per mm
@@ -52,6 +55,7 @@ def test_tustin_is_close_to_the_continuous_step_response():
 
 def test_discretization_allows_zero_stiffness_and_matches_a_double_check():
     ad, bd, cd, dd = discretize_impedance(2.0, 4.0, 0.0, 0.01)
+    ad, bd = np.array(ad), np.array(bd)
     assert np.all(np.isfinite(ad)) and np.all(np.isfinite(bd)) and dd == 0.0
     # ZOH of 1/(M s² + B s): velocity relaxes to u/B
     z = np.zeros(2)
@@ -132,3 +136,58 @@ def test_bad_input_raises_and_leaves_the_state_unchanged(arg):
         with pytest.raises(InputError):
             c1.step(*args)
     np.testing.assert_array_equal(c1.step(*good), c2.step(*good))
+
+
+JUNG = (0.002, 1.0, 0.0)                    # JungParams defaults: K = 0, fast pole at 500 1/s
+CLOSED_FORM_CASES = [PAPER, FAST, (0.5, 5.0, 400.0), JUNG, (2.0, 4.0, 0.0), (1.0, 2.0, 1.0),
+                     (1.0, 0.01, 100.0)]
+
+
+def _cont2discrete(M, B, K, dt, method):
+    a = np.array([[0.0, 1.0], [-K / M, -B / M]])
+    b = np.array([[0.0], [1.0 / M]])
+    ad, bd, cd, dd, _ = signal.cont2discrete((a, b, np.array([[1.0, 0.0]]), np.array([[0.0]])),
+                                             dt, method=method)
+    return ad, bd[:, 0], cd[0], float(dd[0, 0])
+
+
+def _spectral_radius(M, B, K):
+    return float(np.abs(np.roots([M, B, K])).max())
+
+
+@pytest.mark.parametrize('method', ['zoh', 'tustin'])
+@pytest.mark.parametrize('MBK', CLOSED_FORM_CASES)
+def test_closed_form_discretization_equals_cont2discrete(MBK, method):
+    rho = _spectral_radius(*MBK)
+    # the control period, shorter and longer ones, and both sides of the ZOH series/closed-form
+    # switch at rho dt = 1
+    for dt in (1e-4, 1e-3, 1e-2, 0.1, (1 - 1e-9) / rho, (1 + 1e-9) / rho):
+        ad, bd, cd, dd = (np.array(v) for v in discretize_impedance(*MBK, dt, method))
+        ad_s, bd_s, cd_s, dd_s = _cont2discrete(*MBK, dt, DISCRETIZATIONS[method])
+        assert ad.shape == (2, 2) and bd.shape == (2,) and cd.shape == (2,)
+        # the state update's entries relative to their scale, each input gain relative to itself
+        np.testing.assert_allclose(ad, ad_s, rtol=0, atol=1e-12 * np.abs(ad_s).max())
+        np.testing.assert_allclose(bd, bd_s, rtol=1e-12)
+        np.testing.assert_allclose(cd, cd_s, rtol=1e-12, atol=1e-15)
+        assert dd == pytest.approx(dd_s, rel=1e-12, abs=1e-300)
+
+
+def test_both_zoh_branches_are_exercised_by_the_cases():
+    r = [_spectral_radius(*MBK) for MBK in CLOSED_FORM_CASES]
+    assert min(r) * 1e-3 < 1.0 < max(r) * 0.1          # series at 1 ms, closed form at 0.1 s
+    assert any(4 * K > B * B / M for M, B, K in CLOSED_FORM_CASES)   # complex poles
+    assert any(K == 0.0 for _, _, K in CLOSED_FORM_CASES)
+
+
+def test_discretize_rejects_an_unknown_method():
+    with pytest.raises(ValueError):
+        discretize_impedance(*FAST, DT, 'euler')
+
+
+def test_the_impedance_node_does_not_import_scipy():
+    """Memory (issue 7): scipy.signal alone is tens of MB of RSS; the closed forms need none."""
+    code = ('import sys, impedance_controller.node, impedance_controller.stage; '
+            'print(sorted(m for m in sys.modules if m.split(".")[0] == "scipy"))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == '[]'

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from finger_core.coupling import theta4_from_theta3
 from finger_core.errors import ConfigError, InputError
-from finger_core.kinematics import forward_kinematics
+from finger_core.kinematics import forward_kinematics, jacobian
 
 from impedance_controller.trajectory import MinJerkTrajectory, TrajectoryParams, min_jerk
 
@@ -39,15 +39,14 @@ def test_velocities_match_finite_differences():
     tr = MinJerkTrajectory()
     h = 1e-6
     for t in np.linspace(0.01, 0.49, 13):
-        th_p, _ = tr.joints(t + h)
-        th_m, _ = tr.joints(t - h)
+        th_p, th_m = (np.array(tr.joints(t + s)[0]) for s in (h, -h))
         _, v = tr.joints(t)
         np.testing.assert_allclose(v, (th_p - th_m) / (2 * h), rtol=1e-6, atol=1e-8)
-        xp, _ = tr.cartesian(t + h)
-        xm, _ = tr.cartesian(t - h)
+        xp, xm = (np.array(tr.cartesian(t + s)[0]) for s in (h, -h))
         x, xdot = tr.cartesian(t)
         np.testing.assert_allclose(xdot, (xp - xm) / (2 * h), rtol=1e-6, atol=1e-9)
         np.testing.assert_array_equal(x, forward_kinematics(tr.joints(t)[0]))
+        np.testing.assert_allclose(xdot, jacobian(tr.joints(t)[0]) @ np.array(v), rtol=1e-14, atol=1e-18)
 
 
 def test_coupling_is_applied_along_the_path():

@@ -1,0 +1,90 @@
+"""The node's step (ImpedanceStage): trajectory, Eq. 12, the law; input checks; outputs."""
+import math
+
+import numpy as np
+import pytest
+from finger_core.errors import InputError
+from finger_core.kinematics import forward_kinematics, jacobian
+
+from impedance_controller.controller import CONTROLLERS
+from impedance_controller.stage import ImpedanceNodeParams, ImpedanceStage
+
+DT = 1e-3
+THETA = np.array([0.02, -0.15, -1.1, -0.5])
+THETA_DOT = np.array([0.01, -0.2, 0.3, 0.1])
+FE = np.array([-1.0, 2.5, 0.1])
+
+
+def _inputs(n, rng):
+    return [(k, THETA + rng.normal(0, 1e-3, 4), THETA_DOT + rng.normal(0, 1e-2, 4),
+             FE + rng.normal(0, 0.1, 3)) for k in range(n)]
+
+
+@pytest.mark.parametrize('law', sorted(CONTROLLERS))
+def test_stage_is_the_trajectory_eq12_and_the_law(law):
+    """The float path gives what the array API gives: Xd = FK(θd), Ẋd = J θ̇d, Xe = FK(θe),
+    Ẋe = J θ̇e into ForceController.step (up to the order of J θ̇'s sum)."""
+    params = ImpedanceNodeParams(controller=law)
+    stage = ImpedanceStage(params, DT)
+    ref = CONTROLLERS[law][0](params.law_params())
+    for k, q, qd, fe in _inputs(600, np.random.default_rng(1)):
+        out = stage.step(k, q, qd, fe)
+        th, thd = stage.trajectory.joints(k * DT)
+        th, thd = np.array(th), np.array(thd)
+        xr = ref.step(params.desired_force, fe, forward_kinematics(th), forward_kinematics(q),
+                      jacobian(th) @ thd, jacobian(q) @ qd, DT)
+        np.testing.assert_array_equal(out.theta_d, th)
+        np.testing.assert_array_equal(out.xd, forward_kinematics(th))
+        np.testing.assert_array_equal(out.xe, forward_kinematics(q))
+        np.testing.assert_allclose(out.xr, xr, rtol=0, atol=1e-15)   # J θ̇ summation order
+    for a in (out.xr, out.xd, out.xe):
+        assert isinstance(a, np.ndarray) and a.shape == (3,)
+    assert out.theta_d.shape == (4,)
+    assert all(isinstance(v, np.ndarray) and v.ndim == 1 for v in out.state.values())
+    np.testing.assert_allclose(out.state['offset'], out.xr - out.xd, rtol=0, atol=1e-16)
+
+
+BAD_4 = [np.array([0.0, math.nan, 0.0, 0.0]), [0.0, 0.0, math.inf, 0.0], np.zeros(3),
+         np.zeros((4, 1)), None, 'abcd']
+BAD_3 = [np.array([math.nan, 0.0, 0.0]), [0.0, -math.inf, 0.0], np.zeros(4), None, 'abc']
+
+
+@pytest.mark.parametrize('arg, bads', [(1, BAD_4), (2, BAD_4), (3, BAD_3)])
+def test_bad_input_raises_and_leaves_the_state_unchanged(arg, bads):
+    a, b = ImpedanceStage(ImpedanceNodeParams(), DT), ImpedanceStage(ImpedanceNodeParams(), DT)
+    seq = _inputs(520, np.random.default_rng(2))
+    for s in seq[:500]:                  # in contact, the law adapting
+        a.step(*s)
+        b.step(*s)
+    for bad in bads:
+        args = list(seq[500])
+        args[arg] = bad
+        with pytest.raises(InputError):
+            a.step(*args)
+    for s in seq[500:]:
+        oa, ob = a.step(*s), b.step(*s)
+        np.testing.assert_array_equal(oa.xr, ob.xr)
+        for key in oa.state:
+            np.testing.assert_array_equal(oa.state[key], ob.state[key])
+
+
+def test_two_runs_are_bit_identical_and_reset_restarts():
+    seq = _inputs(800, np.random.default_rng(3))
+    a, b = ImpedanceStage(ImpedanceNodeParams(), DT), ImpedanceStage(ImpedanceNodeParams(), DT)
+    ra = [a.step(*s).xr for s in seq]
+    rb = [b.step(*s).xr for s in seq]
+    a.reset()
+    rc = [a.step(*s).xr for s in seq]
+    np.testing.assert_array_equal(ra, rb)
+    np.testing.assert_array_equal(ra, rc)
+
+
+def test_desired_force_is_checked_and_kept_on_error():
+    stage = ImpedanceStage(ImpedanceNodeParams(), DT)
+    stage.set_desired_force([1.0, 2.0, 3.0])
+    for bad in ([math.nan, 0.0, 0.0], [1.0, 2.0], 'xyz', None):
+        with pytest.raises(InputError):
+            stage.set_desired_force(bad)
+    np.testing.assert_array_equal(stage.fd, [1.0, 2.0, 3.0])
+    out = stage.step(0, THETA, np.zeros(4), np.zeros(3))
+    np.testing.assert_array_equal(out.state['e'], [-1.0, -2.0, -3.0])   # e = -(Fd - Fe)
