@@ -104,8 +104,8 @@ class ImpedanceControllerNode(StageNode):
         self._raw_xr(point(sec, nsec, *out.xr.tolist()))
         self._raw_xd(point(sec, nsec, *out.xd.tolist()))
         self._raw_thd(self._thd(sec, nsec, out.theta_d.tolist()))
-        state = out.state
-        layout = tuple((key, np.size(v)) for key, v in state.items())
+        state = out.state          # dict of 1-D float arrays (ForceController.state)
+        layout = tuple((key, v.size) for key, v in state.items())
         if layout != self._state_layout:
             # the entry names depend only on the law's keys and sizes: built once per law
             names = ['fd_x', 'fd_y', 'fd_z']
@@ -118,7 +118,7 @@ class ImpedanceControllerNode(StageNode):
             self._state_layout = layout
         values = self.stage.fd.tolist()
         for v in state.values():
-            values += np.atleast_1d(v).tolist()
+            values += v.tolist()
         self._raw_state(self._state_pack(sec, nsec, values))
 
 
