@@ -71,6 +71,10 @@ def _eq12(t1: float, t2: float, t3: float, t4: float, g: FingerGeometry):
     return pos, jac
 
 
+#: public name of the plain-float Eq. 12 for other packages' per-step paths (the IK solver)
+eq12_floats = _eq12
+
+
 def forward_kinematics(theta, g: FingerGeometry = FingerGeometry()) -> np.ndarray:
     """Eq. 12: fingertip position [x, y, z] (3,) m in the base frame from θ (4,) rad.
 

@@ -28,8 +28,7 @@ import numpy as np
 from finger_core.coupling import dtheta4_dtheta3, theta4_from_theta3
 from finger_core.errors import ConfigError, InputError
 from finger_core.geometry import Finger
-from finger_core.kinematics import (coupled_forward_kinematics, coupled_jacobian,
-                                    forward_kinematics, jacobian)
+from finger_core.kinematics import coupled_forward_kinematics, coupled_jacobian, eq12_floats
 
 
 METHODS = ('newton', 'scipy')
@@ -206,31 +205,19 @@ class IKSolver:
         return t4
 
     def _planar_fk(self, th2: float, th3: float):
-        """Planar reach (vx, vy) m of Eq. 12 at θ1 = 0, θ4 = f(θ3) (Eq. 17).
-
-        The closed form of ``finger_core.kinematics.forward_kinematics`` written out in plain
-        floats with the same operations in the same order (the same bits, ~5x faster)."""
-        L0, L1, L2, L3, L4 = self._L
-        a3 = th2 + th3
-        a4 = a3 + self._theta4(th3)
-        vx = -(L2 * math.sin(th2) + L3 * math.sin(a3) + L4 * math.sin(a4))
-        vy = L1 + L2 * math.cos(th2) + L3 * math.cos(a3) + L4 * math.cos(a4)
+        """Planar reach (vx, vy) m of Eq. 12 at θ1 = 0, θ4 = f(θ3) (Eq. 17): finger_core's
+        plain-float Eq. 12 (``eq12_floats``), the same bits as ``forward_kinematics``."""
+        pos = eq12_floats(0.0, th2, th3, self._theta4(th3), self._g)[0]
         # forward_kinematics gives y = L0 + vy cos 0; the planar reach is y - L0
-        return vx, (L0 + vy) - L0
+        return pos[0], pos[1] - self._L[0]
 
     def _planar_jac(self, th2: float, th3: float):
         """2x2 Jacobian of the planar reach w.r.t. (θ2, θ3) with θ4 = f(θ3): the chain rule
-        on finger_core's ∂X/∂θ (Eq. 12) and dθ4/dθ3 (Eq. 17), i.e. its coupled Jacobian
-        (``finger_core.kinematics.jacobian`` at θ1 = 0 written out in plain floats, the same
-        operations in the same order)."""
-        _, _, L2, L3, L4 = self._L
-        a3 = th2 + th3
-        a4 = a3 + self._theta4(th3)
-        c2, c3, c4 = L2 * math.cos(th2), L3 * math.cos(a3), L4 * math.cos(a4)
-        s2, s3, s4 = L2 * math.sin(th2), L3 * math.sin(a3), L4 * math.sin(a4)
+        on finger_core's ∂X/∂θ (Eq. 12, ``eq12_floats`` at θ1 = 0) and dθ4/dθ3 (Eq. 17),
+        i.e. the rows x, y of its coupled Jacobian."""
+        jx, jy, _ = eq12_floats(0.0, th2, th3, self._theta4(th3), self._g)[1]
         k = dtheta4_dtheta3(th3, self._c)
-        return (-(c2 + c3 + c4), -(c3 + c4) + -c4 * k,
-                -(s2 + s3 + s4), -(s3 + s4) + -s4 * k)
+        return jx[1], jx[2] + jx[3] * k, jy[1], jy[2] + jy[3] * k
 
     def _planar_newton(self, tx, ty, tz, th1, th2, th3):
         """Damped Newton on (θ2, θ3): vx = x, vy = (y - L0) cos θ1 + z sin θ1 (Eq. 12).
@@ -322,14 +309,10 @@ class IKSolver:
         return [th1, float(sol.x[0]), float(sol.x[1])], int(sol.nfev)
 
     def _residual(self, th, tx, ty, tz) -> float:
-        """|FK(θ) - x| m, θ4 coupled: finger_core's coupled forward kinematics in plain floats."""
-        L0, L1, L2, L3, L4 = self._L
-        t1, t2, t3 = float(th[0]), float(th[1]), float(th[2])
-        a3 = t2 + t3
-        a4 = a3 + self._theta4(t3)
-        vx = -(L2 * math.sin(t2) + L3 * math.sin(a3) + L4 * math.sin(a4))
-        vy = L1 + L2 * math.cos(t2) + L3 * math.cos(a3) + L4 * math.cos(a4)
-        ex, ey, ez = vx - tx, (L0 + vy * math.cos(t1)) - ty, vy * math.sin(t1) - tz
+        """|FK(θ) - x| m, θ4 coupled: finger_core's plain-float Eq. 12 (``eq12_floats``)."""
+        t3 = float(th[2])
+        x, y, z = eq12_floats(float(th[0]), float(th[1]), t3, self._theta4(t3), self._g)[0]
+        ex, ey, ez = x - tx, y - ty, z - tz
         return math.sqrt(ex * ex + ey * ey + ez * ez)
 
     def _nearest(self, th, start, xa):
