@@ -11,8 +11,11 @@ Modes (parameter ``mode``):
 * ``lockstep``: before step k -> k+1 the node waits for the command computed from the state
   of step ``k - lockstep_delay + 1`` (the initial hold command before that exists), so a run
   is deterministic and equals the embedded runner with the same delay.
-* ``realtime``: a loop paced by absolute wall-clock deadlines at 1/control_dt applies the
-  newest command, steps, publishes, and counts missed periods.
+* ``realtime``: a loop paced by absolute wall-clock deadlines applies the newest command,
+  steps, publishes, and counts missed periods. The wall-clock period is
+  ``control_dt / real_time_factor`` (default factor 1.0: 1 kHz; 0.25: one step every 4 ms of
+  wall time, for a machine that cannot sustain 1 kHz); sim time (stamps, ``/clock``, the
+  command watchdog's timeout) advances by ``control_dt`` per step whatever the factor.
 
 Both modes run in one thread without an executor on the hot path: commands are taken from
 ``/tendon_commands`` by a ``finger_ros.stage_node.TakeLoop`` (one reused wait set,
@@ -80,6 +83,8 @@ class HandSimNode(Node):
         self._delay = p.lockstep_delay
         self.sim = FingerSimulator(self._sim_params.value)
         self._dt_ns = int(round(self._sim_params.value.physics.control_dt * 1e9))
+        self._rtf = float(p.real_time_factor)   # realtime: fixed at start
+        self._period_ns = max(1, int(round(self._dt_ns / self._rtf)))
         self._end_step = int(round(p.duration * 1e9 / self._dt_ns)) if p.duration > 0 else None
         self._hold = np.asarray(self.sim.initial_spool_command(), dtype=float)
         self._last_good = self._hold.copy()
@@ -132,11 +137,12 @@ class HandSimNode(Node):
         self._started = False
         self.get_logger().info(
             f'mode={self._mode} lockstep_delay={self._delay} control_dt={self._dt_ns} ns '
-            f'duration={p.duration} s')
+            f'duration={p.duration} s' + (f' real_time_factor={self._rtf} (wall period '
+                                          f'{self._period_ns} ns)' if self._mode == 'realtime' else ''))
 
     # ---------------------------------------------------------------- parameters
     def _on_node_params(self, new: SimNodeParams):
-        # mode and delay are fixed at start; the timeouts may change while running
+        # mode, delay and real_time_factor are fixed at start; the timeouts may change while running
         self._node_params.value = new
 
     def _on_sim_params(self, new: SimConfig):
@@ -294,7 +300,9 @@ class HandSimNode(Node):
                'steps_per_s': round(steps / wall, 1) if wall > 0 else None,
                'loop_latency': self._latency.summary()}
         if self._mode == 'realtime':
-            out.update({'periods': self.periods, 'missed_periods': self.missed_periods,
+            out.update({'real_time_factor': self._rtf, 'period_ns': self._period_ns,
+                        'sim_s_per_wall_s': round(steps * self._dt_ns / 1e9 / wall, 4) if wall > 0 else None,
+                        'periods': self.periods, 'missed_periods': self.missed_periods,
                         'missed_fraction': (self.missed_periods / (self.periods + self.missed_periods)
                                             if self.periods else None),
                         'superseded_commands': self.superseded,
@@ -448,10 +456,11 @@ class HandSimNode(Node):
                     self._report_stats()
 
     def _realtime_loop(self, executor):
-        """Absolute deadlines t0 + k·period: wait for commands until the deadline (the wait
-        set wakes on each), then apply the newest one, step and publish."""
+        """Absolute deadlines t0 + k·period (period = control_dt / real_time_factor of wall
+        time): wait for commands until the deadline (the wait set wakes on each), then apply
+        the newest one, step (control_dt of sim time) and publish."""
         loop = self._loop
-        period = self._dt_ns
+        period = self._period_ns
         mono = time.monotonic_ns
         ring = _RING - 1
         self._publish_state()

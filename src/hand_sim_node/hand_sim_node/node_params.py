@@ -35,11 +35,19 @@ class SimNodeParams:
         'description': 'lockstep: wall-clock seconds without the awaited command before the current state is re-sent',
         'range': (0.05, 3600.0)})
 
+    real_time_factor: float = field(default=1.0, metadata={
+        'description': 'realtime: sim seconds per wall-clock second (like Gazebo\'s real_time_factor); '
+                       'the loop is paced at control_dt / real_time_factor of wall time, sim time '
+                       '(stamps, /clock, the watchdog timeout) is unchanged; lockstep ignores it',
+        'range': (0.01, 10.0)})
+
     watchdog: WatchdogParams = field(default_factory=WatchdogParams)
 
     def __post_init__(self):
         if self.mode not in ('lockstep', 'realtime'):
             raise ConfigError('mode', f"must be 'lockstep' or 'realtime', got {self.mode!r}")
+        if not self.real_time_factor > 0:
+            raise ConfigError('real_time_factor', f'must be > 0, got {self.real_time_factor!r}')
 
 
 #: (prefix, dataclass) pairs the node declares as parameters; '' = top level.
