@@ -49,7 +49,27 @@ def _load(monkeypatch):
 def test_launch_description_declares_scenario_and_record(monkeypatch):
     ld = _load(monkeypatch).generate_launch_description()
     declared = [a.args[0] for a in ld.args[0] if a.args and isinstance(a.args[0], str)]
-    assert declared == ['scenario', 'record']
+    assert declared == ['scenario', 'record', 'mode', 'real_time_factor']
+
+
+def test_launch_mode_and_real_time_factor_match_the_runner_flags(monkeypatch, tmp_path):
+    """mode:=realtime real_time_factor:=0.25 gives the nodes the parameters of the runner's
+    --mode realtime --real-time-factor 0.25."""
+    import finger_bringup.graph as graph
+    mod = _load(monkeypatch)
+    nodes = mod.nodes_for('contact_10k', params_dir=str(tmp_path / 'launch'), mode='realtime',
+                          real_time_factor='0.25')
+    seen = {}
+    monkeypatch.setattr(graph, 'run_graph', lambda scenario, run_dir, **kw: seen.setdefault('s', scenario) and 0)
+    assert graph.main(['contact_10k', '--mode', 'realtime', '--real-time-factor', '0.25',
+                       '--run-dir', str(tmp_path / 'run')]) == 0
+    for node, spec in zip(nodes, GRAPH):
+        with open(node.kwargs['parameters'][0]) as fh:
+            assert yaml.safe_load(fh) == yaml.safe_load(seen['s'].params_file_text(spec.name)), spec.name
+    params = seen['s'].params['hand_sim_node']
+    assert (params['mode'], params['real_time_factor']) == ('realtime', 0.25)
+    # out of range: refused before anything starts (exit 2)
+    assert graph.main(['contact_10k', '--real-time-factor', '0', '--run-dir', str(tmp_path / 'r0')]) == 2
 
 
 def test_launch_nodes_match_the_graph_runner(monkeypatch, tmp_path):

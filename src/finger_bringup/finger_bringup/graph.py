@@ -9,6 +9,7 @@ normal end, 1 if a node died or did not come up (naming which), 2 for a bad conf
 (before anything starts), 130 on Ctrl-C.
 
     python -m finger_bringup.graph contact_10k [--record bags/run1] [--mode realtime]
+    python -m finger_bringup.graph contact_10k --mode realtime --real-time-factor 0.25
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from dataclasses import dataclass, field
 
 from finger_core.errors import ConfigError
 
-from .graph_spec import GRAPH, RECORDER, NodeSpec, startup_parameters
+from .graph_spec import GRAPH, RECORDER, NodeSpec, scenario_overrides, startup_parameters
 from .scenario import Scenario, load_scenario
 
 
@@ -259,6 +260,10 @@ def main(argv=None) -> int:
     ap.add_argument('--mode', choices=('lockstep', 'realtime'), default=None)
     ap.add_argument('--delay', type=int, default=None, help='lockstep delay D (>= 1)')
     ap.add_argument('--duration', type=float, default=None, help='sim seconds (overrides the scenario)')
+    ap.add_argument('--real-time-factor', type=float, default=None, metavar='X',
+                    help='realtime mode: sim seconds per wall second (hand_sim_node real_time_factor, '
+                         'default 1.0 = 1 kHz; 0.25 paces the loop at one step per 4 ms of wall time; '
+                         'sim time, stamps and the watchdog timeout are unchanged)')
     ap.add_argument('--nodes', default=None,
                     help='comma-separated subset of the graph to start here (the rest runs on another host)')
     ap.add_argument('--discovery', choices=('localhost', 'subnet'), default=None,
@@ -269,13 +274,8 @@ def main(argv=None) -> int:
     ap.add_argument('-p', '--param', action='append', default=[], metavar='NODE:NAME:=VALUE',
                     help='extra parameter for one node, e.g. hand_sim_node:stall_timeout:=5.0')
     ns = ap.parse_args(argv)
-    overrides: dict = {}
-    if ns.delay is not None:
-        overrides['lockstep_delay'] = ns.delay
-    if ns.duration is not None:
-        overrides['duration'] = ns.duration
-    if ns.mode is not None:
-        overrides.setdefault('hand_sim_node', {})['mode'] = ns.mode
+    overrides = scenario_overrides(mode=ns.mode, delay=ns.delay, duration=ns.duration,
+                                   real_time_factor=ns.real_time_factor)
     try:
         scenario = load_scenario(ns.scenario, overrides)
     except ConfigError as exc:
@@ -301,7 +301,9 @@ def main(argv=None) -> int:
     mode = scenario.config['hand_sim_node']['SimNodeParams'].mode
     restarts = ns.max_restarts if ns.max_restarts is not None else (3 if mode == 'realtime' else 0)
     run_dir = ns.run_dir or tempfile.mkdtemp(prefix=f'graph_{scenario.name}_')
-    print(f'[graph] scenario {scenario.name}: {scenario.duration} s, {mode}, logs in {run_dir}',
+    rtf = scenario.config['hand_sim_node']['SimNodeParams'].real_time_factor
+    print(f'[graph] scenario {scenario.name}: {scenario.duration} s, {mode}'
+          + (f' at real-time factor {rtf}' if mode == 'realtime' else '') + f', logs in {run_dir}',
           flush=True)
     return run_graph(scenario, run_dir, record=ns.record, extra_params=extra, env=env,
                      log=lambda m: print(m, flush=True), nodes=nodes, max_restarts=restarts)

@@ -37,6 +37,23 @@ def startup_parameters(record: bool) -> dict[str, dict]:
                               'wait_for_nodes': [s.name for s in GRAPH[1:]]}}
 
 
+def scenario_overrides(mode: str | None = None, delay: int | None = None, duration: float | None = None,
+                       real_time_factor: float | None = None) -> dict:
+    """Scenario overrides of the command-line flags (runner) and launch arguments (launch
+    file), in one place so both start the nodes with the same parameters; None = keep the
+    scenario's value."""
+    out: dict = {}
+    if delay is not None:
+        out['lockstep_delay'] = delay
+    if duration is not None:
+        out['duration'] = duration
+    if mode is not None:
+        out.setdefault('hand_sim_node', {})['mode'] = mode
+    if real_time_factor is not None:
+        out.setdefault('hand_sim_node', {})['real_time_factor'] = float(real_time_factor)
+    return out
+
+
 def project_root() -> str:
     """The repository root: $TENDON_FINGER_ROOT (set by env.sh) or found from this file."""
     root = os.environ.get('TENDON_FINGER_ROOT')

@@ -1,4 +1,5 @@
 """ros2 launch finger_bringup finger_graph.launch.py scenario:=contact_10k [record:=bags/run]
+    [mode:=realtime] [real_time_factor:=0.25]
 
 For machines with a full ROS 2 Jazzy install (launch and launch_ros are not available as
 wheels). It is built from the same graph description and scenario loader as
@@ -13,12 +14,16 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from finger_bringup.graph_spec import GRAPH, RECORDER, node_defaults_file, startup_parameters
+from finger_bringup.graph_spec import GRAPH, RECORDER, node_defaults_file, scenario_overrides, startup_parameters
 from finger_bringup.scenario import load_scenario
 
 
-def nodes_for(scenario_name: str, record: str = '', params_dir: str | None = None):
-    scenario = load_scenario(scenario_name)
+def nodes_for(scenario_name: str, record: str = '', params_dir: str | None = None, mode: str = '',
+              real_time_factor: str = ''):
+    """'' for ``mode`` or ``real_time_factor`` keeps the scenario's value (the runner's
+    ``--mode`` and ``--real-time-factor``, through the same ``scenario_overrides``)."""
+    scenario = load_scenario(scenario_name, scenario_overrides(
+        mode=mode or None, real_time_factor=float(real_time_factor) if real_time_factor else None))
     files = scenario.write_params_files(params_dir or tempfile.mkdtemp(prefix='finger_graph_'))
     extra = startup_parameters(bool(record))
     actions = [Node(package=spec.package, executable=spec.executable, name=spec.name,
@@ -35,7 +40,9 @@ def nodes_for(scenario_name: str, record: str = '', params_dir: str | None = Non
 
 def _setup(context):
     return nodes_for(LaunchConfiguration('scenario').perform(context),
-                     LaunchConfiguration('record').perform(context))
+                     LaunchConfiguration('record').perform(context),
+                     mode=LaunchConfiguration('mode').perform(context),
+                     real_time_factor=LaunchConfiguration('real_time_factor').perform(context))
 
 
 def generate_launch_description():
@@ -44,5 +51,10 @@ def generate_launch_description():
                               description='scenario name (config/scenarios/<name>.yaml) or path'),
         DeclareLaunchArgument('record', default_value='',
                               description='record a rosbag2 MCAP bag into this directory'),
+        DeclareLaunchArgument('mode', default_value='',
+                              description="'lockstep' or 'realtime' ('' = the scenario's mode)"),
+        DeclareLaunchArgument('real_time_factor', default_value='',
+                              description='realtime: sim seconds per wall second, e.g. 0.25 '
+                                          "('' = the scenario's, default 1.0)"),
         OpaqueFunction(function=_setup),
     ])
