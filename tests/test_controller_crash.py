@@ -1,7 +1,16 @@
 """SIGKILL of a controller node in a running realtime graph (issue 8): the simulator's
 command watchdog reaches the safe hold within its timeout and says so on /diagnostics, the
 graph runner restarts the node, the loop closes again and the force returns to within 0.5 N
-of the desired force; the bag of the run is readable and complete up to the fault."""
+of the desired force; the bag of the run is readable and complete up to the fault.
+
+The graph runs in realtime mode at a real-time factor of 0.2 (``--real-time-factor``: one
+1 ms step every 5 ms of wall time; sim time, stamps and the watchdog's 20 ms of sim time are
+unchanged). This 2-core machine does not sustain the four Python node processes and the
+recorder at 1 kHz wall-clock (~2.4 ms of CPU per step: ~20 % missed periods, so the watchdog
+would trip on load alone); at 0.2 the same graph missed no period in 10 s of sim time on a
+quiet machine, and ~0.03 % with another process spinning a core. What is tested here is the
+behaviour (hold within the timeout, diagnostic, restart, tracking again), not the speed: the
+1 kHz wall-clock figures are measured by ``python -m finger_bringup.bench`` (BENCHMARKS.md)."""
 import math
 import os
 import re
@@ -11,17 +20,27 @@ import sys
 import threading
 
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 
 from rosgraph import Probe, ros_env, unique_domain_id
 
-# Deselected from `make test`: on this 2-core machine the four Python node processes do not
-# yet sustain 1 kHz in realtime mode (about half the periods are missed), so the watchdog trips
-# on load alone and tracking within 0.5 N is not reached. Run it with `-m realtime_headroom`.
-pytestmark = [pytest.mark.integration, pytest.mark.realtime_headroom]
+# Deselected from `make test` (pytest.ini, marker recovery_pending): at factor 0.2 the watchdog
+# trips only because of the kill, the runner restarts the node and the loop closes again, but
+# the force does not come back within 0.5 N (measured 2026-12-13: 10.2 N after an ik_solver
+# kill, a wrong contact equilibrium of +7.4/8.0 N against Fd = (-3, 6) N after a
+# tendon_controller kill, no contact at all after an impedance_controller kill). The cause is in
+# the impedance controller, not in the hold or the restart: while the spools are held its
+# adaptive law keeps integrating e = -Fd (the finger is off the surface, the desired motion at
+# rest opens the gate), g winds up (~0.2-0.4 in 0.7 s of sim time) and the finger strikes the
+# surface when commands resume; a restarted impedance controller starts with the desired motion
+# already at rest and its reference offset away from the surface. Run with
+# `pytest -m recovery_pending tests/test_controller_crash.py`.
+pytestmark = [pytest.mark.integration, pytest.mark.recovery_pending]
 
 FD = (-3.0, 6.0, 0.0)
+#: sim seconds per wall second of the realtime graph (see the module docstring)
+REAL_TIME_FACTOR = 0.2
 
 
 def err(msg):
@@ -41,7 +60,8 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
         probe.subscribe(WrenchStamped, '/fingertip_wrench')
         probe.subscribe(DiagnosticArray, '/diagnostics')
         proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
-                                 '--duration', '3600', '--max-restarts', '2', '--record', str(bag),
+                                 '--real-time-factor', str(REAL_TIME_FACTOR), '--duration', '3600',
+                                 '--max-restarts', '2', '--record', str(bag),
                                  '--run-dir', str(tmp_path / 'run')],
                                 env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         lines: list[str] = []
@@ -49,33 +69,45 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
         reader.start()
         wrench = probe.messages['/fingertip_wrench']
 
-        def tracking_for(seconds):
-            """The newest `seconds` of sim time all within 0.5 N of Fd."""
+        def tracking_for(seconds, after=-1.0):
+            """The newest `seconds` of sim time, all later than `after`, within 0.5 N of Fd."""
             if not wrench:
                 return False
             t_end = sim_time(wrench[-1])
             recent = [m for m in wrench[-3000:] if sim_time(m) >= t_end - seconds]
-            return sim_time(recent[0]) <= t_end - seconds + 0.01 and all(err(m) < 0.5 for m in recent)
+            return (sim_time(recent[0]) <= t_end - seconds + 0.01 and sim_time(recent[0]) > after
+                    and all(err(m) < 0.5 for m in recent))
+
+        def watchdog(level, after=-1.0):
+            """Sim times of the watchdog diagnostics of `level` later than `after`."""
+            return [float(dict((v.key, v.value) for v in s.values)['sim_time'])
+                    for d in probe.messages['/diagnostics'] for s in d.status
+                    if 'watchdog' in s.name and s.level == level
+                    and float(dict((v.key, v.value) for v in s.values)['sim_time']) > after]
 
         try:
             probe.wait_for(lambda: tracking_for(0.2) or proc.poll() is not None, 240, 'force tracking before the kill')
             assert proc.poll() is None, ''.join(lines)
             up = next(line for line in lines if 'all nodes up' in line)
             pid = int(re.search(rf'{victim} \(pid (\d+)\)', up).group(1))
-            n_before = len(wrench)
             t_kill = sim_time(wrench[-1])
             os.kill(pid, signal.SIGKILL)
-            probe.wait_for(lambda: any('watchdog' in s.name and s.level == 1
-                                       for d in probe.messages['/diagnostics'] for s in d.status), 60,
-                           'the watchdog diagnostic')
+            probe.wait_for(lambda: watchdog(DiagnosticStatus.WARN), 60, 'the watchdog diagnostic')
+            t_trip = watchdog(DiagnosticStatus.WARN)[0]
             probe.wait_for(lambda: any(f'{victim} restarted' in line for line in lines), 60, 'the restart')
-            probe.wait_for(lambda: len(wrench) > n_before and tracking_for(0.2), 180, 'tracking again')
+            # the restarted node closed the loop: the simulator applies commands again
+            probe.wait_for(lambda: watchdog(DiagnosticStatus.OK, t_trip), 120, 'the watchdog to resume')
+            t_resume = watchdog(DiagnosticStatus.OK, t_trip)[0]
+            # tracking again: 0.2 s of sim time, all after the loop closed again, within 0.5 N;
+            # given up 5 s of sim time after the resume (25 s of wall time at factor 0.2)
+            probe.wait_for(lambda: tracking_for(0.2, t_resume) or sim_time(wrench[-1]) > t_resume + 5.0,
+                           120, 'tracking again')
+            assert tracking_for(0.2, t_resume), (
+                f'no tracking within 5 s of sim time after the loop closed again at t = {t_resume:.3f} s; '
+                f'force error now {err(wrench[-1]):.2f} N')
         finally:
             proc.send_signal(signal.SIGINT)
             proc.wait(60)
-        trip = next(s for d in probe.messages['/diagnostics'] for s in d.status
-                    if 'watchdog' in s.name and s.level == 1)
-        t_trip = float(dict((v.key, v.value) for v in trip.values)['sim_time'])
         # the hold began within the timeout (20 ms of sim time) of the last command, which
         # came at most a few steps before the kill
         assert t_kill - 0.1 < t_trip < t_kill + 0.1
