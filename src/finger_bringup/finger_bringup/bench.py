@@ -21,6 +21,18 @@ Sections (``--sections``):
   topic, peak RSS and second-half growth of every process; the transport-only graph in
   realtime mode as baseline.
 
+* ``soak`` (issue 8; not in the default sections: ~11 min): one long realtime run of the
+  graph with the recorder (``--soak-duration``, default 600 s of sim time, at
+  ``--soak-real-time-factor``, default 1.0) while ``--hog`` other processes (default 1) spin
+  a core each: RSS of every process at the start, middle and end and its growth (target: no
+  node grows > 10 %), missed periods, watchdog trips, and the bag's completeness (messages
+  each node published against those the recorder wrote, per topic). It rewrites its own
+  block between the ``soak:`` markers of BENCHMARKS.md and leaves the ``bench:`` block alone
+  (and a run of the other sections leaves the soak block alone).
+
+    python -m finger_bringup.bench --sections soak                 # 10 min + start-up
+    python -m finger_bringup.bench --sections soak --soak-duration 60 --no-write
+
 The machine (cores, load) is sampled during every graph run, because on a shared 2-core
 machine the other processes' load moves every figure: read a figure against its baseline.
 ``python -m finger_bringup.bench relay sim|impedance|ik|tendon`` runs one transport-only
@@ -567,6 +579,25 @@ class Sampler(threading.Thread):
         return out
 
 
+    def rss_points(self, t0: float, t1: float) -> dict:
+        """RSS (MB) of each process at the start, middle and end of [t0, t1], its maximum
+        inside, and the growth start -> end in MB and in % of the start."""
+        out = {}
+        for name in self.pids:
+            inside = [(t, v[name][1]) for t, _, v in self.samples if v.get(name) and t0 <= t <= t1]
+            if len(inside) < 3:
+                continue
+            mid = 0.5 * (t0 + t1)
+            start, end = inside[0][1], inside[-1][1]
+            at_mid = min(inside, key=lambda x: abs(x[0] - mid))[1]
+            out[name] = {'rss_start_mb': round(start, 1), 'rss_mid_mb': round(at_mid, 1),
+                         'rss_end_mb': round(end, 1), 'rss_max_mb': round(max(r for _, r in inside), 1),
+                         'growth_mb': round(end - start, 2),
+                         'growth_pct': round(100.0 * (end - start) / start, 2) if start else None,
+                         'samples': len(inside)}
+        return out
+
+
 def _loop_stats(text: str) -> dict | None:
     for line in text.splitlines()[::-1]:
         if 'loop stats: ' in line:
@@ -736,15 +767,19 @@ def _ros_env(domain: int) -> dict:
 
 
 def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: float, domain: int,
-                       work: str, log=print) -> dict:
-    """The real graph (GraphRunner: the four nodes + recorder), sampled while it runs."""
+                       work: str, log=print, real_time_factor: float = 1.0,
+                       extra_pids: dict[str, int] | None = None, sample_period: float = 0.25) -> dict:
+    """The real graph (GraphRunner: the four nodes + recorder), sampled while it runs
+    (``extra_pids``: other processes to sample too, e.g. the soak's CPU hog)."""
     from .graph import GraphError, GraphRunner
+    from .graph_spec import scenario_overrides
     from .scenario import load_scenario
-    overrides = {'duration': duration, 'lockstep_delay': delay, 'hand_sim_node': {'mode': mode}}
+    overrides = scenario_overrides(mode=mode, delay=delay, duration=duration,
+                                   real_time_factor=real_time_factor if mode == 'realtime' else None)
     sc = load_scenario(scenario_name, overrides)
     run_dir = tempfile.mkdtemp(prefix=f'graph_{mode}_d{delay}_', dir=work)
     bag = os.path.join(run_dir, 'bag')
-    sampler = Sampler({})
+    sampler = Sampler(dict(extra_pids or {}), period=sample_period)
 
     class _Runner(GraphRunner):
         def _spawn(self, spec, argv):  # sample every process from its start on
@@ -768,7 +803,13 @@ def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: floa
         runner.stop()
         sampler.stop()
     logs = {p.spec.name: _read(p.log_path) for p in runner.procs}
-    return _graph_result(code, logs, sampler, bag, kind='graph')
+    out = _graph_result(code, logs, sampler, bag, kind='graph')
+    out['run_dir'] = run_dir
+    out['watchdog_trips'] = logs.get('hand_sim_node', '').count('ramping the spools to the pretension hold')
+    stats = out.get('stats') or {}
+    if stats.get('epoch_start') and stats.get('epoch_end'):
+        out['rss_points'] = sampler.rss_points(stats['epoch_start'], stats['epoch_end'])
+    return out
 
 
 def run_relay_measured(mode: str, delay: int, duration: float, domain: int, work: str,
@@ -886,6 +927,105 @@ def bench_realtime(duration: float, baseline_duration: float, domain: int, work:
     g = run_graph_measured('contact_10k', 'realtime', 1, duration, domain, work, log)
     r = run_relay_measured('realtime', 1, baseline_duration, domain, work, log) if baseline_duration > 0 else None
     return {'graph': g, 'relay': r, 'duration': duration, 'baseline_duration': baseline_duration}
+
+
+def _hog_processes(n: int) -> list[subprocess.Popen]:
+    """``n`` CPU-heavy processes (a Python busy loop each) for the soak."""
+    return [subprocess.Popen([sys.executable, '-c', 'while True: pass'], stdin=subprocess.DEVNULL,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+            for _ in range(n)]
+
+
+def bench_soak(duration: float, real_time_factor: float, hogs: int, domain: int, work: str,
+               log=print) -> dict:
+    """Issue 8 soak: one long realtime run (+ recorder) with ``hogs`` busy-loop processes."""
+    procs = _hog_processes(hogs)
+    try:
+        r = run_graph_measured('contact_10k', 'realtime', 1, duration, domain, work, log,
+                               real_time_factor=real_time_factor,
+                               extra_pids={f'hog{i + 1}': p.pid for i, p in enumerate(procs)},
+                               sample_period=1.0)
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+    return {'graph': r, 'duration': duration, 'real_time_factor': real_time_factor, 'hogs': hogs}
+
+
+#: target of the soak: no node's RSS grows by more than this (%) from start to end
+SOAK_GROWTH_PCT = 10.0
+_NODES = ('hand_sim_node', 'impedance_controller', 'ik_solver', 'tendon_controller')
+
+
+def soak_summary(soak: dict) -> dict:
+    """The soak's verdicts: memory growth per node, missed periods, bag completeness."""
+    g = soak['graph']
+    s = g.get('stats') or {}
+    pts = g.get('rss_points') or {}
+    growth = {n: pts[n]['growth_pct'] for n in _NODES if n in pts}
+    lost = g.get('lost_before_recorder')
+    steps = s.get('steps') or 0
+    want = int(round(soak['duration'] / 0.001))
+    return {'finished': g.get('exit') == 0 and steps >= want,
+            'max_node_growth_pct': max(growth.values()) if growth else None,
+            'memory_ok': bool(growth) and len(growth) == len(_NODES) and max(growth.values()) <= SOAK_GROWTH_PCT,
+            'missed_periods': s.get('missed_periods'), 'periods': s.get('periods'),
+            'missed_fraction': s.get('missed_fraction'),
+            'bag_lost': sum(max(0, v) for v in lost.values()) if lost else None,
+            'bag_complete': bool(lost) and all(v == 0 for v in lost.values())}
+
+
+def render_soak(soak: dict, machine: dict, command: str) -> str:
+    g = soak['graph']
+    s = g.get('stats') or {}
+    sm = soak_summary(soak)
+    L = [f'Measured {machine["date"]} with `{command}` on {machine["cores"]} cores; load average at start '
+         f'{", ".join(f"{x:.2f}" for x in machine["load_average"])}. Realtime graph + recorder, '
+         f'`contact_10k` for {soak["duration"]} s of sim time at real-time factor {soak["real_time_factor"]} '
+         f'(wall period {(s.get("period_ns") or 0) / 1e6:.2f} ms), with {soak["hogs"]} other process(es) '
+         'spinning a core each (`python -c "while True: pass"`).', '']
+    if not s:
+        L.append(f'**The run failed** (exit {g.get("exit")}): {g.get("error", "")[-600:]}')
+        return '\n'.join(L)
+    la, lt = s.get('start_lateness') or {}, s.get('loop_latency') or {}
+    c = g.get('cpu') or {}
+    mf = sm['missed_fraction'] or 0.0
+    L += ['| figure | value |', '| --- | --- |',
+          f'| run | exit {g.get("exit")}, {s.get("steps")} steps in {s.get("wall_s")} s of wall time '
+          f'({s.get("sim_s_per_wall_s")} sim s per wall s) |',
+          f'| missed periods | {sm["missed_periods"]} of {(sm["periods"] or 0) + (sm["missed_periods"] or 0)} '
+          f'({100 * mf:.2f} %) |',
+          f'| start lateness p50 / p99 / max (ms) | {_fmt(la.get("p50_ms"), 2)} / {_fmt(la.get("p99_ms"), 2)} / '
+          f'{_fmt(la.get("max_ms"), 2)} |',
+          f'| loop latency p50 / p99 / max (ms) | {_fmt(lt.get("p50_ms"), 2)} / {_fmt(lt.get("p99_ms"), 2)} / '
+          f'{_fmt(lt.get("max_ms"), 2)} |',
+          f'| command watchdog trips (20 ms of sim time without a command) | {g.get("watchdog_trips")} |',
+          f'| superseded commands | {s.get("superseded_commands")} |',
+          f'| CPU % (of one core) per process | ' + ', '.join(f'{n} {v}' for n, v in (c.get('process_cpu_pct') or {}).items())
+          + f'; other processes {_fmt(c.get("others_pct"))} |',
+          f'| memory: no node grows > {SOAK_GROWTH_PCT:.0f} % | {"**yes**" if sm["memory_ok"] else "**no**"} '
+          f'(largest node growth {_fmt(sm["max_node_growth_pct"], 2)} %) |',
+          f'| bag complete (every message published was recorded) | {"**yes**" if sm["bag_complete"] else "**no**"} '
+          f'({sm["bag_lost"]} lost) |', '',
+          'RSS per process (MB, sampled every second):', '',
+          '| process | start | middle | end | max | growth (MB) | growth (%) | growth in the second half (MB) |',
+          '| --- | --- | --- | --- | --- | --- | --- | --- |']
+    for n, m in (g.get('rss_points') or {}).items():
+        if n.startswith('hog'):
+            continue
+        L.append(f'| {n} | {m["rss_start_mb"]} | {m["rss_mid_mb"]} | {m["rss_end_mb"]} | {m["rss_max_mb"]} | '
+                 f'{m["growth_mb"]} | {_fmt(m["growth_pct"], 2)} | {round(m["rss_end_mb"] - m["rss_mid_mb"], 2)} |')
+    if g.get('lost_before_recorder') is not None:
+        L += ['', 'Bag: messages published per topic (by the node\'s own count) against those the recorder wrote:', '',
+              '| topic | published | recorded | lost |', '| --- | --- | --- | --- |']
+        for t, lost in sorted(g['lost_before_recorder'].items()):
+            rec = g['recorded'].get(t, 0)
+            L.append(f'| `{t}` | {rec + lost} | {rec} | {lost} |')
+    if g.get('lost_in_loop'):
+        L += ['', 'Steps lost inside the loop (inputs published minus steps the consumer completed; in realtime an '
+              'overloaded controller computes only the newest step):', '']
+        L += [f'- {k}: {v}' for k, v in g['lost_in_loop'].items()]
+    return '\n'.join(L)
 
 
 # ------------------------------------------------------------------------------ reporting
@@ -1058,14 +1198,22 @@ def render(res: dict, command: str) -> str:
 
 
 BEGIN, END = '<!-- bench:begin (generated by python -m finger_bringup.bench; do not edit by hand) -->', '<!-- bench:end -->'
+SOAK_BEGIN = '<!-- soak:begin (generated by python -m finger_bringup.bench --sections soak; do not edit by hand) -->'
+SOAK_END = '<!-- soak:end -->'
 
 
-def write_markdown(path: str, block: str) -> None:
-    """Replace the generated block of ``path`` (or create the file around it)."""
+def write_markdown(path: str, block: str, begin: str = BEGIN, end: str = END) -> None:
+    """Replace the generated block between ``begin`` and ``end`` of ``path`` (or add it:
+    the bench block to a new file, the soak block after the bench block, else at the end)."""
     text = _read(path)
-    new = f'{BEGIN}\n{block}\n{END}'
-    if BEGIN in text and END in text:
-        text = text[:text.index(BEGIN)] + new + text[text.index(END) + len(END):]
+    new = f'{begin}\n{block}\n{end}'
+    if begin in text and end in text:
+        text = text[:text.index(begin)] + new + text[text.index(end) + len(end):]
+    elif begin == SOAK_BEGIN:
+        section = ('\n\n## Soak (issue 8)\n\n`python -m finger_bringup.bench --sections soak` (not part of '
+                   '`make bench`): a 10-minute realtime run with another CPU-heavy process.\n\n' + new)
+        at = text.index(END) + len(END) if END in text else len(text.rstrip())
+        text = text[:at] + section + ('\n' if at >= len(text.rstrip()) else '') + text[at:]
     else:
         text = ('# Benchmarks (issue 7)\n\nRun `make bench` (= `python -m finger_bringup.bench`) to '
                 'refresh the figures below.\n\n## Latest figures\n\n' + new + '\n')
@@ -1085,6 +1233,11 @@ def main(argv=None) -> int:
     ap.add_argument('--lockstep-repeats', type=int, default=2)
     ap.add_argument('--realtime-duration', type=float, default=60.0)
     ap.add_argument('--realtime-baseline-duration', type=float, default=20.0)
+    ap.add_argument('--soak-duration', type=float, default=600.0, help='soak: sim seconds of the realtime run')
+    ap.add_argument('--soak-real-time-factor', type=float, default=1.0,
+                    help='soak: sim seconds per wall second (hand_sim_node real_time_factor)')
+    ap.add_argument('--hog', type=int, default=1, metavar='N',
+                    help='soak: CPU-heavy processes (a busy loop each) running during the soak')
     ap.add_argument('--domain', type=int, default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 101)),
                     help='ROS_DOMAIN_ID of the graph runs (default 101, or $BENCH_ROS_DOMAIN_ID)')
     ap.add_argument('--out', default=None, help='markdown file to update (default BENCHMARKS.md at the project root)')
@@ -1095,7 +1248,7 @@ def main(argv=None) -> int:
         ns.embedded_duration, ns.lockstep_duration, ns.lockstep_repeats = 1.0, 2.0, 1
         ns.realtime_duration, ns.realtime_baseline_duration = 10.0, 5.0
     sections = [s.strip() for s in ns.sections.split(',') if s.strip()]
-    unknown = set(sections) - {'embedded', 'ik', 'lockstep', 'realtime'}
+    unknown = set(sections) - {'embedded', 'ik', 'lockstep', 'realtime', 'soak'}
     if unknown:
         print(f'[bench] unknown sections {sorted(unknown)}', file=sys.stderr)
         return 2
@@ -1135,14 +1288,31 @@ def main(argv=None) -> int:
                     + ', '.join(f'{n} {m["peak_rss_mb"]} MB' for n, m in (r.get('memory') or {}).items()))
             elif r:
                 say(f'  {name}: failed: {r.get("error", "")[-300:]}')
-    say('[bench] targets:')
-    for t, v, ok, note in targets(res):
-        say(f'  [{"met" if ok else "NOT MET"}] {t}: {v} ({note})')
+    if 'soak' in sections:
+        say(f'[bench] soak: realtime {ns.soak_duration} s at real-time factor {ns.soak_real_time_factor} '
+            f'with {ns.hog} CPU hog(s) ...')
+        soak = res['soak'] = bench_soak(ns.soak_duration, ns.soak_real_time_factor, ns.hog, ns.domain, work, say)
+        g, sm = soak['graph'], soak_summary(soak)
+        for n, m in (g.get('rss_points') or {}).items():
+            say(f'  {n}: RSS start {m["rss_start_mb"]} / mid {m["rss_mid_mb"]} / end {m["rss_end_mb"]} MB '
+                f'(growth {m["growth_mb"]} MB = {m["growth_pct"]} %)')
+        say(f'  missed periods {sm["missed_periods"]} of {(sm["periods"] or 0) + (sm["missed_periods"] or 0)}; '
+            f'watchdog trips {g.get("watchdog_trips")}; bag complete: {sm["bag_complete"]} ({sm["bag_lost"]} lost); '
+            f'no node grew > {SOAK_GROWTH_PCT:.0f} %: {sm["memory_ok"]}' + ('' if g.get('stats') else
+                                                                            f'; FAILED: {g.get("error", "")[-300:]}'))
+    regular = [x for x in sections if x != 'soak']
+    if regular:
+        say('[bench] targets:')
+        for t, v, ok, note in targets(res):
+            say(f'  [{"met" if ok else "NOT MET"}] {t}: {v} ({note})')
     if ns.json:
         with open(ns.json, 'w', encoding='utf-8') as fh:
             json.dump(res, fh, indent=1, default=str)
     if not ns.no_write:
-        write_markdown(out_md, render(res, command))
+        if regular:
+            write_markdown(out_md, render(res, command))
+        if 'soak' in sections:
+            write_markdown(out_md, render_soak(res['soak'], res['machine'], command), SOAK_BEGIN, SOAK_END)
         say(f'[bench] wrote {out_md}')
     return 0
 
