@@ -22,7 +22,7 @@ Sections (``--sections``):
   realtime mode as baseline.
 
 * ``soak`` (issue 8; not in the default sections: ~11 min): one long realtime run of the
-  graph with the recorder (``--soak-duration``, default 600 s of sim time, at
+  graph with the recorder (``--soak-duration``, default 600 s of wall time, at
   ``--soak-real-time-factor``, default 1.0) while ``--hog`` other processes (default 1) spin
   a core each: RSS of every process at the start, middle and end and its growth (target: no
   node grows > 10 %), missed periods, watchdog trips, and the bag's completeness (messages
@@ -768,9 +768,12 @@ def _ros_env(domain: int) -> dict:
 
 def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: float, domain: int,
                        work: str, log=print, real_time_factor: float = 1.0,
-                       extra_pids: dict[str, int] | None = None, sample_period: float = 0.25) -> dict:
+                       extra_pids: dict[str, int] | None = None, sample_period: float = 0.25,
+                       wall_limit: float | None = None) -> dict:
     """The real graph (GraphRunner: the four nodes + recorder), sampled while it runs
-    (``extra_pids``: other processes to sample too, e.g. the soak's CPU hog)."""
+    (``extra_pids``: other processes to sample too, e.g. the soak's CPU hog). With
+    ``wall_limit`` the run is stopped (SIGINT, the recorder last) after that many wall-clock
+    seconds of the loop instead of at the end of ``duration`` s of sim time."""
     from .graph import GraphError, GraphRunner
     from .graph_spec import scenario_overrides
     from .scenario import load_scenario
@@ -798,7 +801,22 @@ def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: floa
             log(f'  (graph runner: {exc}; supervising anyway)')
             if runner.dead():
                 raise
-        code = runner.supervise()
+        if wall_limit is None:
+            code = runner.supervise()
+        else:
+            # counted from the start of the simulator's loop, by the stamp of its log line
+            # (the runner's probe can take long to see a busy graph)
+            sim = next(p for p in runner.procs if p.spec.name == 'hand_sim_node')
+            deadline = None
+            while (deadline is None or time.time() < deadline) and not runner.dead():
+                if deadline is None:
+                    m = re.search(r'\[(\d+\.\d+)\] \[hand_sim_node\]: starting realtime', _read(sim.log_path))
+                    if m:
+                        deadline = float(m.group(1)) + wall_limit
+                time.sleep(0.5)
+            code = 1 if runner.dead() else 0
+            if code:
+                log(f'  {runner._death_report(runner.dead())}')
     finally:
         runner.stop()
         sampler.stop()
@@ -941,10 +959,11 @@ def bench_soak(duration: float, real_time_factor: float, hogs: int, domain: int,
     """Issue 8 soak: one long realtime run (+ recorder) with ``hogs`` busy-loop processes."""
     procs = _hog_processes(hogs)
     try:
-        r = run_graph_measured('contact_10k', 'realtime', 1, duration, domain, work, log,
-                               real_time_factor=real_time_factor,
+        # sim time long enough never to end first: the run is stopped after `duration` s of wall time
+        r = run_graph_measured('contact_10k', 'realtime', 1, 10.0 * duration * real_time_factor + 60.0,
+                               domain, work, log, real_time_factor=real_time_factor,
                                extra_pids={f'hog{i + 1}': p.pid for i, p in enumerate(procs)},
-                               sample_period=1.0)
+                               sample_period=1.0, wall_limit=duration)
     finally:
         for p in procs:
             p.kill()
@@ -964,9 +983,7 @@ def soak_summary(soak: dict) -> dict:
     pts = g.get('rss_points') or {}
     growth = {n: pts[n]['growth_pct'] for n in _NODES if n in pts}
     lost = g.get('lost_before_recorder')
-    steps = s.get('steps') or 0
-    want = int(round(soak['duration'] / 0.001))
-    return {'finished': g.get('exit') == 0 and steps >= want,
+    return {'finished': g.get('exit') == 0 and bool(s),
             'max_node_growth_pct': max(growth.values()) if growth else None,
             'memory_ok': bool(growth) and len(growth) == len(_NODES) and max(growth.values()) <= SOAK_GROWTH_PCT,
             'missed_periods': s.get('missed_periods'), 'periods': s.get('periods'),
@@ -981,9 +998,10 @@ def render_soak(soak: dict, machine: dict, command: str) -> str:
     sm = soak_summary(soak)
     L = [f'Measured {machine["date"]} with `{command}` on {machine["cores"]} cores; load average at start '
          f'{", ".join(f"{x:.2f}" for x in machine["load_average"])}. Realtime graph + recorder, '
-         f'`contact_10k` for {soak["duration"]} s of sim time at real-time factor {soak["real_time_factor"]} '
+         f'`contact_10k` for {soak["duration"]} s of wall time at real-time factor {soak["real_time_factor"]} '
          f'(wall period {(s.get("period_ns") or 0) / 1e6:.2f} ms), with {soak["hogs"]} other process(es) '
-         'spinning a core each (`python -c "while True: pass"`).', '']
+         'spinning a core each (`python -c "while True: pass"`), stopped by SIGINT (nodes first, then the '
+         'recorder).', '']
     if not s:
         L.append(f'**The run failed** (exit {g.get("exit")}): {g.get("error", "")[-600:]}')
         return '\n'.join(L)
@@ -1233,7 +1251,8 @@ def main(argv=None) -> int:
     ap.add_argument('--lockstep-repeats', type=int, default=2)
     ap.add_argument('--realtime-duration', type=float, default=60.0)
     ap.add_argument('--realtime-baseline-duration', type=float, default=20.0)
-    ap.add_argument('--soak-duration', type=float, default=600.0, help='soak: sim seconds of the realtime run')
+    ap.add_argument('--soak-duration', type=float, default=600.0,
+                    help='soak: wall-clock seconds of the realtime run (then stopped with SIGINT)')
     ap.add_argument('--soak-real-time-factor', type=float, default=1.0,
                     help='soak: sim seconds per wall second (hand_sim_node real_time_factor)')
     ap.add_argument('--hog', type=int, default=1, metavar='N',
