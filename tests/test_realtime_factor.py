@@ -31,7 +31,7 @@ def test_real_time_factor_is_validated_before_anything_starts():
 
 @pytest.mark.integration
 def test_realtime_at_factor_one_half_runs_sim_time_at_most_half_wall_speed(tmp_path):
-    factor, duration = 0.5, 3.0
+    factor, duration = 0.5, 4.0
     domain = unique_domain_id()
     received: list[tuple[float, float]] = []   # (monotonic receive time, sim time of the stamp)
     with Probe(domain, 'rtf_probe') as probe:
