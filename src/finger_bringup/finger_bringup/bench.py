@@ -792,6 +792,7 @@ def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: floa
 
     runner = _Runner(sc, run_dir, record=bag, env=_ros_env(domain), log=lambda m: None)
     code = 1
+    t_stop = None
     sampler.start()
     try:
         try:
@@ -817,16 +818,18 @@ def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: floa
             code = 1 if runner.dead() else 0
             if code:
                 log(f'  {runner._death_report(runner.dead())}')
+            t_stop = time.time()
     finally:
         runner.stop()
         sampler.stop()
     logs = {p.spec.name: _read(p.log_path) for p in runner.procs}
-    out = _graph_result(code, logs, sampler, bag, kind='graph')
+    out = _graph_result(code, logs, sampler, bag, kind='graph', t_stop=t_stop)
     out['run_dir'] = run_dir
     out['watchdog_trips'] = logs.get('hand_sim_node', '').count('ramping the spools to the pretension hold')
     stats = out.get('stats') or {}
     if stats.get('epoch_start') and stats.get('epoch_end'):
-        out['rss_points'] = sampler.rss_points(stats['epoch_start'], stats['epoch_end'])
+        t1 = min(stats['epoch_end'], t_stop - 0.5) if t_stop else stats['epoch_end']
+        out['rss_points'] = sampler.rss_points(stats['epoch_start'], t1)
     return out
 
 
@@ -879,13 +882,17 @@ def run_relay_measured(mode: str, delay: int, duration: float, domain: int, work
     return _graph_result(code, logs, sampler, bag, kind='relay')
 
 
-def _graph_result(code, logs, sampler, bag, kind) -> dict:
+def _graph_result(code, logs, sampler, bag, kind, t_stop: float | None = None) -> dict:
+    """``t_stop``: epoch time the run was stopped (SIGINT to every node at once): the CPU and
+    memory windows end there, before the controllers exit and the simulator closes."""
     stats = _loop_stats(logs.get('hand_sim_node', ''))
     out = {'kind': kind, 'exit': code, 'stats': stats}
     if not stats or sampler is None:
         out['error'] = 'no loop stats: ' + logs.get('hand_sim_node', '')[-1500:]
         return out
     t0, t1 = stats.get('epoch_start'), stats.get('epoch_end')
+    if t1 and t_stop:
+        t1 = min(t1, t_stop - 0.5)
     if t0 and t1 and t1 > t0:
         out['cpu'] = sampler.window(t0, t1)
         out['memory'] = sampler.memory(t0, t1)
