@@ -10,7 +10,14 @@ recorder at 1 kHz wall-clock (~2.4 ms of CPU per step: ~20 % missed periods, so 
 would trip on load alone); at 0.2 the same graph missed no period in 10 s of sim time on a
 quiet machine, and ~0.03 % with another process spinning a core. What is tested here is the
 behaviour (hold within the timeout, diagnostic, restart, tracking again), not the speed: the
-1 kHz wall-clock figures are measured by ``python -m finger_bringup.bench`` (BENCHMARKS.md)."""
+1 kHz wall-clock figures are measured by ``python -m finger_bringup.bench`` (BENCHMARKS.md).
+
+What makes the recovery work (docs/deviations.md, "Faults"): the hold keeps the pose of the
+moment the watchdog tripped (tendons at pretension in that pose, so the finger does not drift
+while a node restarts), and the impedance controller freezes its law while the simulator
+reports the hold on the latched ``/hand_sim_node/command_hold`` (no wind-up on a force error it
+cannot act on); a restarted impedance controller knows from the trajectory's end time that
+the approach is over."""
 import math
 import os
 import re
@@ -25,18 +32,7 @@ from geometry_msgs.msg import WrenchStamped
 
 from rosgraph import Probe, ros_env, unique_domain_id
 
-# Deselected from `make test` (pytest.ini, marker recovery_pending): at factor 0.2 the watchdog
-# trips only because of the kill, the runner restarts the node and the loop closes again, but
-# the force does not come back within 0.5 N (measured 2026-12-13: 10.2 N after an ik_solver
-# kill, a wrong contact equilibrium of +7.4/8.0 N against Fd = (-3, 6) N after a
-# tendon_controller kill, no contact at all after an impedance_controller kill). The cause is in
-# the impedance controller, not in the hold or the restart: while the spools are held its
-# adaptive law keeps integrating e = -Fd (the finger is off the surface, the desired motion at
-# rest opens the gate), g winds up (~0.2-0.4 in 0.7 s of sim time) and the finger strikes the
-# surface when commands resume; a restarted impedance controller starts with the desired motion
-# already at rest and its reference offset away from the surface. Run with
-# `pytest -m recovery_pending tests/test_controller_crash.py`.
-pytestmark = [pytest.mark.integration, pytest.mark.recovery_pending]
+pytestmark = pytest.mark.integration
 
 FD = (-3.0, 6.0, 0.0)
 #: sim seconds per wall second of the realtime graph (see the module docstring)
@@ -57,7 +53,21 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
     domain = unique_domain_id()
     bag = tmp_path / 'bag'
     with Probe(domain, 'crash_probe') as probe:
-        probe.subscribe(WrenchStamped, '/fingertip_wrench')
+        track = {'since': None, 'last': None}
+
+        def on_wrench(msg):
+            # incremental: sim time since which every message was within 0.5 N of Fd with
+            # no gap (a dropped message or a bad one restarts the window); O(1) per message,
+            # so the probe keeps up with the topic however long the run
+            t = sim_time(msg)
+            gap = track['last'] is not None and t - track['last'] > 0.0025
+            if err(msg) >= 0.5:
+                track['since'] = None
+            elif track['since'] is None or gap:
+                track['since'] = t
+            track['last'] = t
+
+        probe.subscribe(WrenchStamped, '/fingertip_wrench', callback=on_wrench)
         probe.subscribe(DiagnosticArray, '/diagnostics')
         proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
                                  '--real-time-factor', str(REAL_TIME_FACTOR), '--duration', '3600',
@@ -71,12 +81,8 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
 
         def tracking_for(seconds, after=-1.0):
             """The newest `seconds` of sim time, all later than `after`, within 0.5 N of Fd."""
-            if not wrench:
-                return False
-            t_end = sim_time(wrench[-1])
-            recent = [m for m in wrench[-3000:] if sim_time(m) >= t_end - seconds]
-            return (sim_time(recent[0]) <= t_end - seconds + 0.01 and sim_time(recent[0]) > after
-                    and all(err(m) < 0.5 for m in recent))
+            since, last = track['since'], track['last']
+            return since is not None and since > after and last - since >= seconds
 
         def watchdog(level, after=-1.0):
             """Sim times of the watchdog diagnostics of `level` later than `after`."""
@@ -98,11 +104,11 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
             # the restarted node closed the loop: the simulator applies commands again
             probe.wait_for(lambda: watchdog(DiagnosticStatus.OK, t_trip), 120, 'the watchdog to resume')
             t_resume = watchdog(DiagnosticStatus.OK, t_trip)[0]
-            # tracking again: 0.2 s of sim time, all after the loop closed again, within 0.5 N;
+            # tracking again: 0.5 s of sim time, all after the loop closed again, within 0.5 N;
             # given up 5 s of sim time after the resume (25 s of wall time at factor 0.2)
-            probe.wait_for(lambda: tracking_for(0.2, t_resume) or sim_time(wrench[-1]) > t_resume + 5.0,
+            probe.wait_for(lambda: tracking_for(0.5, t_resume) or sim_time(wrench[-1]) > t_resume + 5.0,
                            120, 'tracking again')
-            assert tracking_for(0.2, t_resume), (
+            assert tracking_for(0.5, t_resume), (
                 f'no tracking within 5 s of sim time after the loop closed again at t = {t_resume:.3f} s; '
                 f'force error now {err(wrench[-1]):.2f} N')
         finally:

@@ -73,3 +73,17 @@ def test_core_imports_without_rclpy():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert int(out.stdout) >= 5
+
+
+def test_make_test_collects_every_package_test_directory():
+    """pytest.ini's testpaths lists every src/<pkg>/test (a package's tests that are not
+    listed would never run in `make test` or CI)."""
+    import configparser
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    ini = configparser.ConfigParser()
+    ini.read(os.path.join(root, 'pytest.ini'))
+    listed = set(ini['pytest']['testpaths'].split())
+    dirs = {f'src/{p}/test' for p in os.listdir(os.path.join(root, 'src'))
+            if os.path.isdir(os.path.join(root, 'src', p, 'test'))}
+    assert dirs and dirs <= listed, f'not in pytest.ini testpaths: {sorted(dirs - listed)}'
+    assert 'tests' in listed

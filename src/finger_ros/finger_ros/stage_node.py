@@ -292,6 +292,7 @@ class StageNode(Node):
         self._subs = []
         self._wake = []
         self._handlers = []
+        self._side = []             # (subscription, callback) taken with the loop inputs
         self._pubs = []
         self._ready = False
         self._announced = None
@@ -368,6 +369,15 @@ class StageNode(Node):
         self._handlers.append(callback)
         if wake:
             self._wake.append(sub)
+        return sub
+
+    def add_side_input(self, msg_type, topic: str, callback: Callable[[Any], None], qos):
+        """A subscription taken by the loop with its inputs, before them, but neither matched
+        by stamp nor waking the loop nor awaited for readiness: for a low-rate status the
+        next ``compute`` must already see (e.g. the simulator's ``command_hold``)."""
+        sub = self.create_subscription(msg_type, topic, callback, qos,
+                                       callback_group=self._loop_group)
+        self._side.append((sub, callback))
         return sub
 
     def warn_throttled(self, key: str, text: str, period: float = 1.0):
@@ -451,7 +461,8 @@ class StageNode(Node):
         """Serve the loop inputs through a :class:`TakeLoop` until SIGINT/SIGTERM (see module)."""
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
-        loop = TakeLoop(self, list(zip(self._subs, self._handlers)), wake=self._wake or None)
+        loop = TakeLoop(self, self._side + list(zip(self._subs, self._handlers)),
+                        wake=self._wake or self._subs)
         self._loop = loop
         tune_gc()
         last_housekeeping = last_taken = 0.0

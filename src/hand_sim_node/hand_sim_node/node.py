@@ -44,7 +44,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String, UInt64
+from std_msgs.msg import Bool, String, UInt64
 
 from finger_core.errors import FingerError, InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
@@ -55,7 +55,7 @@ from finger_ros.cdr import stamp_ns as raw_stamp_ns
 from finger_ros.conversions import joint_state_converter, raw_publish
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
-from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
+from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS, STATE_QOS
 from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_SETTLE, READY_TOPIC,
                                    READY_READER_QOS, Histogram, StopSignals, TakeLoop,
                                    TakeLoopGroup, endpoints_complete, parse_announcement, tune_gc)
@@ -122,6 +122,10 @@ class HandSimNode(Node):
         self._pub_env = self.create_publisher(PoseStamped, '/environment_pose', STATE_QOS)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
         self._pub_missed = self.create_publisher(UInt64, '~/missed_periods', DIAGNOSTICS_QOS)
+        # True while the command watchdog holds the spools (latched: a restarted controller
+        # learns the state at once); the impedance controller freezes its law meanwhile
+        self._pub_hold = self.create_publisher(Bool, '~/command_hold', LATCHED_QOS)
+        self._pub_hold.publish(Bool(data=False))
         # served by the TakeLoop of spin(), never by the executor
         # raw: the serialized command, read by finger_ros.cdr (no Python message per step)
         self._sub_cmd = self.create_subscription(JointState, '/tendon_commands', self._on_command,
@@ -534,6 +538,7 @@ class HandSimNode(Node):
             self.get_logger().info(f'{st.message} (t = {t:.3f} s)')
         st.values = [KeyValue(key='sim_time', value=f'{t:.3f}')]
         arr.status = [st]
+        self._pub_hold.publish(Bool(data=what == 'tripped'))
         self._pub_diag.publish(arr)
 
     def close(self):

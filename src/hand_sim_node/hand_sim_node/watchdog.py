@@ -2,9 +2,13 @@
 longer than a timeout of sim time, ramp the spools to a safe hold at pretension; resume
 when commands return.
 
-The safe hold is ``s = Rᵀ θ[:3]`` for the current joint angles θ (see docs/architecture.md:
-tendon stretch δ = f_pre/k + s - Rᵀθ[:3], so this command leaves every tendon at exactly its
-pretension): the finger stops pulling and holds its pose, nothing is driven into a limit.
+The safe hold is ``s = Rᵀ θ[:3]`` for the joint angles θ at the moment the watchdog trips
+(see docs/architecture.md: tendon stretch δ = f_pre/k + s - Rᵀθ[:3], so this command leaves
+every tendon at exactly its pretension in that pose): the finger stops pulling and holds that
+pose compliantly, through the tendons' stiffness, so nothing is driven into a limit and the
+finger does not drift away while its controllers are down. (Re-targeting the hold to the
+current θ every step would leave every tendon at pretension whatever the pose, i.e. no
+restoring force at all: the finger drifted to a joint limit during a controller restart.)
 The ramp is rate-limited so the spools never jump.
 """
 from __future__ import annotations
@@ -35,7 +39,8 @@ class CommandWatchdog:
 
     ``command`` is the newest valid command received since the last call, or None. While
     commands are fresh it is passed through; ``timeout`` s (sim time) after the last one the
-    output ramps from the last applied command toward ``Rᵀ θ[:3]`` at ``ramp_rate``.
+    output ramps from the last applied command toward ``Rᵀ θ[:3]`` of the θ at that moment
+    (``hold``, (4,) m, fixed until commands return) at ``ramp_rate``.
     ``events`` collects ('tripped', t) / ('resumed', t) transitions for reporting.
     """
 
@@ -47,6 +52,7 @@ class CommandWatchdog:
         self.tripped = False
         self.events: list[tuple[str, float]] = []
         self._t_prev: float | None = None
+        self.hold: np.ndarray | None = None
 
     def update(self, t: float, q, command=None) -> np.ndarray:
         dt = 0.0 if self._t_prev is None else max(0.0, t - self._t_prev)
@@ -66,7 +72,7 @@ class CommandWatchdog:
             if not self.tripped:
                 self.tripped = True
                 self.events.append(('tripped', t))
-            hold = tendon_displacement(self.R, np.asarray(q, dtype=float)[:3])
+                self.hold = tendon_displacement(self.R, np.asarray(q, dtype=float)[:3])
             step = self.params.ramp_rate * dt
-            self.applied = self.applied + np.clip(hold - self.applied, -step, step)
+            self.applied = self.applied + np.clip(self.hold - self.applied, -step, step)
         return self.applied

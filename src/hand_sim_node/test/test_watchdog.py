@@ -40,3 +40,24 @@ def test_trips_after_timeout_ramps_to_hold_and_resumes():
 def test_bad_params():
     with pytest.raises(ConfigError):
         WatchdogParams(timeout=0.0)
+
+
+def test_hold_keeps_the_pose_of_the_trip_while_the_finger_moves():
+    """The hold is R^T θ of the pose at the trip, fixed: if the finger is pushed away, the
+    tendons stretch and pull it back (re-targeting to the current θ would follow the drift)."""
+    wd = CommandWatchdog(WatchdogParams(timeout=0.02, ramp_rate=0.05))
+    wd.update(0.0, Q, tendon_displacement(R, Q[:3]))
+    for k in range(1, 30):
+        wd.update(k * 0.001, Q)
+    assert wd.tripped
+    hold = tendon_displacement(R, Q[:3])
+    moved = Q + np.array([-0.3, 0.1, 0.2, 0.1])
+    outs = [wd.update(k * 0.001, moved) for k in range(30, 300)]
+    assert np.array_equal(wd.hold, hold)
+    assert np.allclose(outs[-1], hold, atol=1e-12)
+    assert not np.allclose(outs[-1], tendon_displacement(R, moved[:3]), atol=1e-6)
+    # a new trip after commands returned takes the pose of that moment
+    wd.update(0.300, moved, outs[-1])
+    for k in range(301, 330):
+        wd.update(k * 0.001, moved)
+    assert np.array_equal(wd.hold, tendon_displacement(R, moved[:3]))

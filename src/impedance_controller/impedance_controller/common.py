@@ -243,25 +243,37 @@ class ForceController:
         self._last = (_ZERO3, _ZERO3, False, False)
         self._reset()
 
-    def step(self, fd, fe, xd, xe, xd_dot, xe_dot, dt) -> np.ndarray:
+    def step(self, fd, fe, xd, xe, xd_dot, xe_dot, dt, hold: bool = False,
+             motion_done: bool = False) -> np.ndarray:
         """One control period: reference position ``xr`` (3,) m.
 
         ``fd``, ``fe`` (3,) N (sign per ``force_sign``); ``xd``, ``xe`` (3,) m desired and
         measured fingertip position; ``xd_dot``, ``xe_dot`` (3,) m/s; ``dt`` s. Malformed or
         non-finite input raises ``finger_core.errors.InputError`` and leaves the state unchanged.
+
+        ``hold=True`` (the loop is open: the plant is not applying the commands, e.g. the
+        simulator's command watchdog holds the spools): every internal state (integrators,
+        filter, gate) is frozen and ``xr = xd + `` the last offset, so nothing winds up on a
+        force error the law cannot act on. ``motion_done=True``: the desired motion is known
+        to be over (the trajectory's end time has passed), which opens the rest-speed gate
+        like having seen the motion come to rest (a controller restarted after the motion).
         """
         args = (vec3(fd, 'fd'), vec3(fe, 'fe'), vec3(xd, 'xd'), vec3(xe, 'xe'),
                 vec3(xd_dot, 'xd_dot'), vec3(xe_dot, 'xe_dot'), check_dt(dt))
-        return np.array(self.step_floats(*args))
+        return np.array(self.step_floats(*args, hold=hold, motion_done=motion_done))
 
-    def step_floats(self, fd, fe, xd, xe, xd_dot, xe_dot, dt: float) -> tuple:
+    def step_floats(self, fd, fe, xd, xe, xd_dot, xe_dot, dt: float, hold: bool = False,
+                    motion_done: bool = False) -> tuple:
         """``step`` on validated input: each (3,) signal a sequence of 3 finite floats (SI, as
         in ``step``), ``dt`` a float > 0 (s). Returns xr as a tuple of 3 floats (m). Nothing
         is checked here: the caller guarantees the input (``vec3``, ``check_dt``)."""
+        d0, d1, d2 = xd
+        if hold:
+            o = self._last[1]
+            return (d0 + o[0], d1 + o[1], d2 + o[2])
         s, iu = self._sign, self._inv_u
         fd0, fd1, fd2 = fd
         fe0, fe1, fe2 = fe
-        d0, d1, d2 = xd
         v0, v1, v2 = xd_dot
         ex0, ex1, ex2 = xe
         w0, w1, w2 = xe_dot
@@ -275,7 +287,7 @@ class ForceController:
             active = contact
             if self._rest > 0.0:
                 moving = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2) > self._rest
-                self._moved = self._moved or moving
+                self._moved = self._moved or moving or motion_done
                 active = contact or (self._moved and not moving)
         o0, o1, o2 = self._step(e, x, xdot, dt, active)
         u = self._u

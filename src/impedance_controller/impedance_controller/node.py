@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
 
 from finger_core.errors import InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES
@@ -26,6 +27,8 @@ from finger_ros.stage_node import StageNode
 from .stage import ImpedanceNodeParams, ImpedanceStage
 
 CONTROL_DT = 0.001
+#: latched std_msgs/Bool of hand_sim_node: True while its command watchdog holds the spools
+HOLD_TOPIC = '/hand_sim_node/command_hold'
 AXES = ('x', 'y', 'z')
 
 
@@ -64,6 +67,10 @@ class ImpedanceControllerNode(StageNode):
         self.add_input(JointState, '/joint_states', _joints_raw, wake=False, raw=True)
         self.add_input(WrenchStamped, '/fingertip_wrench', _force_raw, raw=True)
         self.create_subscription(WrenchStamped, '/desired_wrench', self._on_desired, LATCHED_QOS)
+        # the simulator's command watchdog: while it holds the spools the loop is open, so the
+        # law is frozen (no wind-up on a force error it cannot act on)
+        self._hold = False
+        self.add_side_input(Bool, HOLD_TOPIC, self._on_hold, LATCHED_QOS)
         # outputs packed as serialized messages (finger_ros.cdr), published raw
         self_check()
         self._point = StampedDoublesWriter(BASE_FRAME, 3).pack
@@ -87,9 +94,16 @@ class ImpedanceControllerNode(StageNode):
         except InputError as exc:
             self.warn_throttled('desired', f'rejected: {exc}; keeping Fd = {self.stage.fd.tolist()}')
 
+    def _on_hold(self, msg: Bool):
+        if bool(msg.data) != self._hold:
+            self._hold = bool(msg.data)
+            self.get_logger().info('the simulator holds the spools: force law frozen' if self._hold
+                                   else 'commands reach the simulator again: force law running')
+
     def compute(self, ns, inputs):
         theta_e, theta_e_dot = inputs['/joint_states']
-        out = self.stage.step(ns // self._dt_ns, theta_e, theta_e_dot, inputs['/fingertip_wrench'])
+        out = self.stage.step(ns // self._dt_ns, theta_e, theta_e_dot, inputs['/fingertip_wrench'],
+                              self._hold)
         self._last = out
         self._publish(ns, out)
 

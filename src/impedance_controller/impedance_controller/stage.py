@@ -101,11 +101,13 @@ class ImpedanceStage:
             self._set_fd(params.desired_force)
         self.params = params
 
-    def step(self, k: int, theta_e, theta_e_dot, fe) -> ImpedanceOutput:
+    def step(self, k: int, theta_e, theta_e_dot, fe, hold: bool = False) -> ImpedanceOutput:
         """Step ``k`` (t = k·control_dt) from θe (4,) rad, θ̇e (4,) rad/s and Fe (3,) N.
 
-        Malformed or non-finite input raises ``finger_core.errors.InputError`` and leaves
-        the law's state unchanged."""
+        ``hold=True``: the loop is open (the simulator holds the spools at pretension because
+        no command reaches it): the law's states are frozen and Xr keeps its offset from Xd
+        (``ForceController.step``). Malformed or non-finite input raises
+        ``finger_core.errors.InputError`` and leaves the law's state unchanged."""
         theta_e = floats(theta_e, 4, 'theta_e')
         theta_e_dot = floats(theta_e_dot, 4, 'theta_e_dot')
         fe = vec3(fe, 'fe')
@@ -113,8 +115,10 @@ class ImpedanceStage:
         # finite θe, θ̇e give a finite Xe, Ẋe (|J| < L0 + ... + L4 < 1 m: no overflow), so
         # the law's own checks are not repeated (step_floats)
         xe, xe_dot = forward_kinematics_rate(theta_e, theta_e_dot, g)
-        theta_d, theta_d_dot = self.trajectory.joints(k * self.control_dt)
+        t = k * self.control_dt
+        theta_d, theta_d_dot = self.trajectory.joints(t)
         xd, xd_dot = forward_kinematics_rate(theta_d, theta_d_dot, g)
-        xr = self.law.step_floats(self._fd, fe, xd, xe, xd_dot, xe_dot, self.control_dt)
+        xr = self.law.step_floats(self._fd, fe, xd, xe, xd_dot, xe_dot, self.control_dt,
+                                  hold, self.trajectory.motion_done(t))
         return ImpedanceOutput(np.array(xr), np.array(xd), np.array(theta_d), np.array(xe),
                                self.law.state())

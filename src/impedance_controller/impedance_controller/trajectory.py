@@ -113,6 +113,11 @@ class MinJerkTrajectory:
 
     __call__ = joints
 
+    def motion_done(self, t: float) -> bool:
+        """True once the motion is over (t >= t_start + duration) if there is one (θ0 ≠ θf)."""
+        p = self.params
+        return t >= p.t_start + p.duration and any(self._dq)
+
     def cartesian(self, t: float):
         """Xd = FK(θd) (Eq. 12) and Ẋd = J(θd) θ̇d at time ``t`` (s), each a 3-tuple of floats
         (m, m/s)."""

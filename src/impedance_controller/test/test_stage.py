@@ -88,3 +88,51 @@ def test_desired_force_is_checked_and_kept_on_error():
     np.testing.assert_array_equal(stage.fd, [1.0, 2.0, 3.0])
     out = stage.step(0, THETA, np.zeros(4), np.zeros(3))
     np.testing.assert_array_equal(out.state['e'], [-1.0, -2.0, -3.0])   # e = -(Fd - Fe)
+
+
+@pytest.mark.parametrize('law', sorted(CONTROLLERS))
+def test_hold_freezes_the_law_and_keeps_the_offset(law):
+    """hold=True (the simulator holds the spools): no state moves whatever Fe does, Xr keeps
+    its offset from Xd, and afterwards the law continues as if the held steps never came."""
+    params = ImpedanceNodeParams(controller=law)
+    a, b = ImpedanceStage(params, DT), ImpedanceStage(params, DT)
+    inputs = _inputs(900, np.random.default_rng(3))
+    for k, q, qd, fe in inputs[:700]:
+        a.step(k, q, qd, fe)
+        b.step(k, q, qd, fe)
+    before = {key: v.copy() for key, v in a.law.state().items()}
+    last = a.step(700, *inputs[700][1:])
+    b.step(700, *inputs[700][1:])
+    offset = last.xr - last.xd
+    for k in range(701, 800):          # the loop is open: Fe drops to zero, the pose sags
+        out = a.step(k, THETA + 0.01, THETA_DOT * 0, np.zeros(3), hold=True)
+        np.testing.assert_array_equal(out.xr - out.xd, offset)
+    after = a.law.state()
+    changed = [key for key in before if not np.array_equal(after[key], b.law.state()[key])]
+    assert changed == [], f'states moved during the hold: {changed}'
+    for k, q, qd, fe in inputs[701:]:
+        np.testing.assert_array_equal(a.step(k, q, qd, fe).xr, b.step(k, q, qd, fe).xr)
+    # the same steps without the hold do move the law (the check above can fail)
+    c = ImpedanceStage(params, DT)
+    for k, q, qd, fe in inputs[:701]:
+        c.step(k, q, qd, fe)
+    c.step(701, THETA + 0.01, THETA_DOT * 0, np.zeros(3))
+    assert any(not np.array_equal(c.law.state()[key], b.law.state()[key]) for key in before
+               if key not in ('contact', 'active'))
+
+
+def test_restarted_after_the_motion_the_gate_opens_without_contact():
+    """A controller (re)started after the trajectory's end adapts as one that saw the
+    motion come to rest: the approach is over, an unmet force demand seeks the surface."""
+    params = ImpedanceNodeParams(controller='adaptive')
+    t_end = params.trajectory.t_start + params.trajectory.duration
+    late = ImpedanceStage(params, DT)
+    k0 = int(round(t_end / DT)) + 100
+    theta, theta_dot = late.trajectory.joints(k0 * DT)
+    out = late.step(k0, theta, theta_dot, np.zeros(3))
+    assert out.state['active'][0] == 1.0 and out.state['contact'][0] == 0.0
+    # during the motion a fresh controller out of contact does not adapt
+    early = ImpedanceStage(params, DT)
+    k1 = int(round((params.trajectory.t_start + 0.5 * params.trajectory.duration) / DT))
+    theta, theta_dot = early.trajectory.joints(k1 * DT)
+    assert early.step(k1, theta, theta_dot, np.zeros(3)).state['active'][0] == 0.0
