@@ -5,10 +5,11 @@ of the desired force; the bag of the run is readable and complete up to the faul
 
 The graph runs in realtime mode at a real-time factor of 0.2 (``--real-time-factor``: one
 1 ms step every 5 ms of wall time; sim time, stamps and the watchdog's 20 ms of sim time are
-unchanged). This 2-core machine does not sustain the four Python node processes and the
-recorder at 1 kHz wall-clock (~2.4 ms of CPU per step: ~20 % missed periods, so the watchdog
-would trip on load alone); at 0.2 the same graph missed no period in 10 s of sim time on a
-quiet machine, and ~0.03 % with another process spinning a core. What is tested here is the
+unchanged). On this 2-core machine the four Python node processes and the recorder at 1 kHz
+wall-clock use ~1.5 cores and miss ~1.3 % of the periods when quiet (BENCHMARKS.md), far more
+while other tests or CI jobs load the machine, and a burst of misses longer than 20 ms trips
+the watchdog on load alone; at 0.2 the graph missed no period in 10 s of sim time on a quiet
+machine, and ~0.03 % with another process spinning a core. What is tested here is the
 behaviour (hold within the timeout, diagnostic, restart, tracking again), not the speed: the
 1 kHz wall-clock figures are measured by ``python -m finger_bringup.bench`` (BENCHMARKS.md).
 
