@@ -30,7 +30,9 @@ import threading
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
 
+from hand_sim_node.watchdog import WatchdogParams
 from rosgraph import Probe, ros_env, unique_domain_id
 
 pytestmark = pytest.mark.integration
@@ -38,6 +40,8 @@ pytestmark = pytest.mark.integration
 FD = (-3.0, 6.0, 0.0)
 #: sim seconds per wall second of the realtime graph (see the module docstring)
 REAL_TIME_FACTOR = 0.2
+#: hand_sim_node's default watchdog.timeout (s of sim time)
+WATCHDOG_TIMEOUT = WatchdogParams().timeout
 
 
 def err(msg):
@@ -70,6 +74,7 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
 
         probe.subscribe(WrenchStamped, '/fingertip_wrench', callback=on_wrench)
         probe.subscribe(DiagnosticArray, '/diagnostics')
+        probe.subscribe(JointState, '/tendon_commands')
         proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
                                  '--real-time-factor', str(REAL_TIME_FACTOR), '--duration', '3600',
                                  '--max-restarts', '2', '--record', str(bag),
@@ -99,8 +104,10 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
             pid = int(re.search(rf'{victim} \(pid (\d+)\)', up).group(1))
             t_kill = sim_time(wrench[-1])
             os.kill(pid, signal.SIGKILL)
-            probe.wait_for(lambda: watchdog(DiagnosticStatus.WARN), 60, 'the watchdog diagnostic')
-            t_trip = watchdog(DiagnosticStatus.WARN)[0]
+            # the kill's trip: the first after the kill (the probe's newest message may lag the
+            # simulator, never lead it; under load the watchdog may also have tripped earlier)
+            probe.wait_for(lambda: watchdog(DiagnosticStatus.WARN, t_kill - 0.05), 60, 'the watchdog diagnostic')
+            t_trip = watchdog(DiagnosticStatus.WARN, t_kill - 0.05)[0]
             probe.wait_for(lambda: any(f'{victim} restarted' in line for line in lines), 60, 'the restart')
             # the restarted node closed the loop: the simulator applies commands again
             probe.wait_for(lambda: watchdog(DiagnosticStatus.OK, t_trip), 120, 'the watchdog to resume')
@@ -115,9 +122,11 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
         finally:
             proc.send_signal(signal.SIGINT)
             proc.wait(60)
-        # the hold began within the timeout (20 ms of sim time) of the last command, which
-        # came at most a few steps before the kill
-        assert t_kill - 0.1 < t_trip < t_kill + 0.1
+        # the hold began when the timeout (20 ms of sim time) had passed since the last command
+        # (its stamp is the state it was computed from; the watchdog counts from the period that
+        # received it: ± a step, plus the loop's latency of a few steps)
+        last_cmd = max(sim_time(m) for m in probe.messages['/tendon_commands'] if sim_time(m) < t_trip)
+        assert WATCHDOG_TIMEOUT - 0.0015 < t_trip - last_cmd < WATCHDOG_TIMEOUT + 0.02, (t_trip, last_cmd)
     from finger_bringup.bag_series import read_topics
     got = read_topics(str(bag), ['/fingertip_wrench'])['/fingertip_wrench']
     kill_ns = int(t_kill * 1e9)

@@ -160,3 +160,24 @@ def test_killing_a_node_fails_the_runner_naming_it(victim, tmp_path):
     out = ''.join(lines) + out
     assert proc.returncode != 0, out
     assert f'node {victim} killed by signal 9' in out, out
+
+
+def test_runner_in_process_waits_on_the_nodes_domain(tmp_path):
+    """GraphRunner used as a library (the bench does) with an env whose ROS_DOMAIN_ID differs
+    from this process's: its readiness probe must look on the nodes' domain (it looked on its
+    own process's domain and timed out: 'nodes not up')."""
+    from finger_bringup.graph import GraphRunner
+    from finger_bringup.graph_spec import scenario_overrides
+    from finger_bringup.scenario import load_scenario
+    domain = unique_domain_id()
+    assert str(domain) != os.environ.get('ROS_DOMAIN_ID')
+    sc = load_scenario('free_space', scenario_overrides(duration=0.5))
+    logs = []
+    runner = GraphRunner(sc, str(tmp_path / 'run'), env=ros_env(domain), log=logs.append)
+    runner.start_timeout = 60.0
+    try:
+        runner.start()          # raises GraphError('nodes not up ...') if the probe looks elsewhere
+        assert any('all nodes up' in m for m in logs) or runner.dead(), logs
+        assert runner.supervise() == 0
+    finally:
+        runner.stop()

@@ -132,7 +132,8 @@ class GraphRunner:
         import rclpy
         from rclpy.context import Context
         ctx = Context()
-        rclpy.init(context=ctx)
+        # the probe looks on the nodes' domain (self.env), not on this process's own
+        rclpy.init(context=ctx, domain_id=int(self.env.get('ROS_DOMAIN_ID') or 0))
         try:
             self._probe = rclpy.create_node('graph_runner_probe', context=ctx)
             want = {p.spec.name for p in self.procs}
