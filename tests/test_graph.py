@@ -171,13 +171,14 @@ def test_runner_in_process_waits_on_the_nodes_domain(tmp_path):
     from finger_bringup.scenario import load_scenario
     domain = unique_domain_id()
     assert str(domain) != os.environ.get('ROS_DOMAIN_ID')
-    sc = load_scenario('free_space', scenario_overrides(duration=0.5))
+    sc = load_scenario('free_space', scenario_overrides(duration=2.0))
     logs = []
     runner = GraphRunner(sc, str(tmp_path / 'run'), env=ros_env(domain), log=logs.append)
     runner.start_timeout = 60.0
     try:
-        runner.start()          # raises GraphError('nodes not up ...') if the probe looks elsewhere
-        assert any('all nodes up' in m for m in logs) or runner.dead(), logs
+        runner.start()          # GraphError('nodes not up ...') if the probe looks elsewhere
+        # (or, with a probe that sees nothing, start() returns only once the simulator is done)
+        assert any('all nodes up' in m for m in logs), logs
         assert runner.supervise() == 0
     finally:
         runner.stop()
