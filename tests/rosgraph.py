@@ -168,6 +168,20 @@ class Probe:
         self.close()
 
 
+def run_graph(probe: 'Probe', args, env: dict, timeout: float = 240) -> tuple[int, str]:
+    """``python -m finger_bringup.graph <args>`` to its end while ``probe`` spins (collecting
+    its topics); returns (exit code, the runner's output). Killed if still running after
+    ``timeout`` s (then the wait has already failed the test)."""
+    proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', *map(str, args)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        probe.wait_for(lambda: proc.poll() is not None, timeout, 'the graph run to end')
+        return proc.returncode, proc.stdout.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
 def node_argv(package: str, exe: str, params_file: str | None = None, *params: str) -> list[str]:
     argv = [executable(package, exe), '--ros-args']
     if params_file:

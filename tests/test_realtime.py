@@ -1,13 +1,10 @@
 """Realtime mode (issue 5): the simulator is paced by wall-clock deadlines at 1 kHz, applies
 the newest command, counts missed periods, and the graph closes the loop. Speed figures are
 in BENCHMARKS.md; this test asserts behaviour only, never timing."""
-import subprocess
-import sys
-
 import pytest
 from sensor_msgs.msg import JointState
 
-from rosgraph import Probe, ros_env, unique_domain_id
+from rosgraph import Probe, ros_env, run_graph, unique_domain_id
 
 pytestmark = pytest.mark.integration
 
@@ -17,19 +14,13 @@ def test_realtime_graph_closes_the_loop(tmp_path):
     with Probe(domain, 'rt_probe') as probe:
         probe.subscribe(JointState, '/joint_states')
         probe.subscribe(JointState, '/tendon_commands')
-        proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
-                                 '--duration', '1.0', '--max-restarts', '0', '--run-dir', str(tmp_path / 'run'),
-                                 # this test is about the loop, not the watchdog (test_watchdog)
-                                 '-p', 'hand_sim_node:watchdog.timeout:=1.0',
-                                 '-p', 'hand_sim_node:expected_state_subscribers:=3'],  # + this probe
-                                env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        try:
-            probe.wait_for(lambda: proc.poll() is not None, 240, 'the realtime run to end')
-            out = proc.stdout.read()
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-        assert proc.returncode == 0, out
+        code, out = run_graph(probe, ['contact_10k', '--mode', 'realtime', '--duration', '1.0',
+                                      '--max-restarts', '0', '--run-dir', tmp_path / 'run',
+                                      # this test is about the loop, not the watchdog (test_watchdog)
+                                      '-p', 'hand_sim_node:watchdog.timeout:=1.0',
+                                      '-p', 'hand_sim_node:expected_state_subscribers:=3'],  # + this probe
+                              ros_env(domain))
+        assert code == 0, out
         for _ in range(20):
             probe.spin_once(0.01)
     states = probe.messages['/joint_states']

@@ -7,15 +7,13 @@ run slower, so the tests bound sim time per wall time from above (a loop that ig
 factor would run at ~1 sim s per wall s when it keeps up); they never ask for a minimum
 speed."""
 import json
-import subprocess
-import sys
 import time
 
 import pytest
 from rosgraph_msgs.msg import Clock
 
 from finger_core.errors import ConfigError
-from rosgraph import Probe, ros_env, unique_domain_id
+from rosgraph import Probe, ros_env, run_graph, unique_domain_id
 
 
 def test_real_time_factor_is_validated_before_anything_starts():
@@ -37,19 +35,13 @@ def test_realtime_at_factor_one_half_runs_sim_time_at_most_half_wall_speed(tmp_p
     with Probe(domain, 'rtf_probe') as probe:
         probe.subscribe(Clock, '/clock', callback=lambda m: received.append(
             (time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)))
-        proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
-                                 '--real-time-factor', str(factor), '--duration', str(duration),
-                                 '--max-restarts', '0', '--run-dir', str(tmp_path / 'run'),
-                                 # about pacing, not the watchdog (test_controller_crash)
-                                 '-p', 'hand_sim_node:watchdog.timeout:=1.0'],
-                                env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        try:
-            probe.wait_for(lambda: proc.poll() is not None, 240, 'the realtime run to end')
-            out = proc.stdout.read()
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-        assert proc.returncode == 0, out
+        code, out = run_graph(probe, ['contact_10k', '--mode', 'realtime', '--real-time-factor', factor,
+                                      '--duration', duration, '--max-restarts', '0',
+                                      '--run-dir', tmp_path / 'run',
+                                      # about pacing, not the watchdog (test_controller_crash)
+                                      '-p', 'hand_sim_node:watchdog.timeout:=1.0'],
+                              ros_env(domain))
+        assert code == 0, out
         assert f'real-time factor {factor}' in out
     log = (tmp_path / 'run' / 'hand_sim_node.log').read_text()
     assert f'real_time_factor={factor}' in log

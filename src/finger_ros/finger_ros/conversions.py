@@ -113,6 +113,18 @@ def _deserialize(data: bytes, msg_type, topic: str):
         raise InputError(f'{topic}: cannot deserialize the message: {exc}') from None
 
 
+def raw_stamp_ns(data: bytes, msg_type) -> int:
+    """Header stamp (ns) of a serialized stamped message: read from the CDR bytes
+    (``finger_ros.cdr.stamp_ns``) or, when they are not little-endian CDR, by rclpy."""
+    from finger_ros.cdr import stamp_ns
+    ns = stamp_ns(data)
+    if ns is None:
+        from rclpy.serialization import deserialize_message
+        from finger_ros.stamps import stamp_to_ns
+        ns = stamp_to_ns(deserialize_message(data, msg_type).header.stamp)
+    return ns
+
+
 def joint_state_converter(names: tuple[str, ...], fields: tuple[str, ...] = ('position',),
                           required: tuple[str, ...] = ('position',)):
     """``convert(data, topic) -> [array per field]`` for serialized JointStates: the arrays

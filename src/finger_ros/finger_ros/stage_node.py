@@ -34,7 +34,7 @@ from rclpy.signals import uninstall_signal_handlers
 from std_msgs.msg import String
 
 from finger_core.errors import FingerError, InputError
-from finger_ros.cdr import stamp_ns as raw_stamp_ns
+from finger_ros.conversions import raw_stamp_ns
 from finger_ros.qos import LATCHED_QOS, STATE_QOS
 
 
@@ -352,12 +352,7 @@ class StageNode(Node):
 
         if raw:
             def callback(data, _topic=topic):
-                ns = raw_stamp_ns(data)
-                if ns is None:  # not little-endian CDR: let rclpy read it
-                    from rclpy.serialization import deserialize_message
-                    stamp = deserialize_message(data, msg_type).header.stamp
-                    ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-                store(_topic, ns, data, convert, first)
+                store(_topic, raw_stamp_ns(data, msg_type), data, convert, first)
         else:
             def callback(msg, _topic=topic):
                 stamp = msg.header.stamp

@@ -37,6 +37,7 @@ import time
 
 import numpy as np
 import rclpy
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.duration import Duration
@@ -48,11 +49,8 @@ from std_msgs.msg import Bool, String, UInt64
 
 from finger_core.errors import FingerError, InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
-from rclpy.serialization import deserialize_message
-
 from finger_ros.cdr import JointStateWriter, StampedDoublesWriter, self_check
-from finger_ros.cdr import stamp_ns as raw_stamp_ns
-from finger_ros.conversions import joint_state_converter, raw_publish
+from finger_ros.conversions import joint_state_converter, raw_publish, raw_stamp_ns
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS, STATE_QOS
@@ -148,8 +146,7 @@ class HandSimNode(Node):
                                      self._pub_tendons, self._pub_env))
         self._read_cmd = joint_state_converter(TENDON_NAMES, fields=('position',))
         # the stamp of the latest state (the diagnostics are stamped with it)
-        self._m_joints = JointState()
-        self._m_joints.header.frame_id = BASE_FRAME
+        self._stamp = Time()
         self._warn_t = 0.0
         self._last_progress = time.monotonic()
         self._started = False
@@ -174,10 +171,7 @@ class HandSimNode(Node):
             self.get_logger().warn(text)
 
     def _on_command(self, data: bytes):
-        ns = raw_stamp_ns(data)
-        if ns is None:  # not little-endian CDR: let rclpy read the stamp
-            stamp = deserialize_message(data, JointState).header.stamp
-            ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        ns = raw_stamp_ns(data, JointState)
         j, rem = divmod(ns, self._dt_ns)
         self.commands += 1
         try:
@@ -209,8 +203,7 @@ class HandSimNode(Node):
     def _publish_state(self):
         s = self.sim.state()
         sec, nsec = divmod(s.k * self._dt_ns, 1_000_000_000)
-        stamp = self._m_joints.header.stamp
-        stamp.sec, stamp.nanosec = sec, nsec
+        self._stamp.sec, self._stamp.nanosec = sec, nsec
         # the loop's inputs first (the controllers wait for them), then the monitoring topics
         self._raw_joints(self._pack_joints(sec, nsec, s.q.tolist(), s.qd.tolist(),
                                            s.effort.tolist()))
@@ -232,7 +225,7 @@ class HandSimNode(Node):
             return
         self._diag_t = now
         arr = DiagnosticArray()
-        arr.header.stamp = self._m_joints.header.stamp
+        arr.header.stamp = self._stamp
         st = DiagnosticStatus(level=DiagnosticStatus.WARN, name='hand_sim_node: tendons',
                               hardware_id='tendon_finger')
         st.message = 'tendon slack or over-tension'
@@ -255,7 +248,7 @@ class HandSimNode(Node):
 
     def _report_error(self, text: str):
         arr = DiagnosticArray()
-        arr.header.stamp = self._m_joints.header.stamp
+        arr.header.stamp = self._stamp
         arr.status = [DiagnosticStatus(level=DiagnosticStatus.ERROR, name='hand_sim_node: physics',
                                        message=text, hardware_id='tendon_finger')]
         self._pub_diag.publish(arr)
@@ -326,7 +319,7 @@ class HandSimNode(Node):
         if final:
             self.get_logger().info('loop stats: ' + json.dumps(stats, sort_keys=True))
         arr = DiagnosticArray()
-        arr.header.stamp = self._m_joints.header.stamp
+        arr.header.stamp = self._stamp
         values = []
         for key, v in sorted(stats.items()):
             if isinstance(v, dict):
@@ -446,7 +439,7 @@ class HandSimNode(Node):
         self._t_first = self._last_progress = time.monotonic()
         self._publish_state()
         self._advance()
-        last_housekeeping = last_stats = self._t_first
+        self._last_housekeeping = self._last_stats = self._t_first
         while self._running():
             loop.wait(LOOP_WAIT_NS)
             loop.take_all()
@@ -457,12 +450,18 @@ class HandSimNode(Node):
                            f'{stall} s: re-sending state')
                 self._last_progress = now
                 self._publish_state()
-            if now - last_housekeeping >= HOUSEKEEPING_PERIOD:
-                last_housekeeping = now
-                executor.spin_once(timeout_sec=0)
-                if now - last_stats >= _STATS_PERIOD:
-                    last_stats = now
-                    self._report_stats()
+            self._housekeeping(executor, now)
+
+    def _housekeeping(self, executor, now: float):
+        """Every HOUSEKEEPING_PERIOD of wall time (``now``, s) let the executor serve the
+        node's other entities (parameters, /loop_ready); every _STATS_PERIOD report the loop
+        stats."""
+        if now - self._last_housekeeping >= HOUSEKEEPING_PERIOD:
+            self._last_housekeeping = now
+            executor.spin_once(timeout_sec=0)
+            if now - self._last_stats >= _STATS_PERIOD:
+                self._last_stats = now
+                self._report_stats()
 
     def _realtime_loop(self, executor):
         """Absolute deadlines t0 + k·period (period = control_dt / real_time_factor of wall
@@ -476,8 +475,7 @@ class HandSimNode(Node):
         t0 = mono()
         self._t_first = t0 / 1e9
         last_start = None
-        last_housekeeping = last_stats = t0
-        hk_ns, stats_ns = int(HOUSEKEEPING_PERIOD * 1e9), int(_STATS_PERIOD * 1e9)
+        self._last_housekeeping = self._last_stats = t0 / 1e9
         k = 0
         while self._running():
             k += 1
@@ -513,18 +511,13 @@ class HandSimNode(Node):
             if not self._step_with(cmd):
                 return
             self._publish_state()
-            if now - last_housekeeping >= hk_ns:
-                last_housekeeping = now
-                executor.spin_once(timeout_sec=0)
-                if now - last_stats >= stats_ns:
-                    last_stats = now
-                    self._report_stats()
+            self._housekeeping(executor, now / 1e9)
         self._t_last = mono() / 1e9
 
     def _report_watchdog(self, event):
         what, t = event
         arr = DiagnosticArray()
-        arr.header.stamp = self._m_joints.header.stamp
+        arr.header.stamp = self._stamp
         timeout = self._node_params.value.watchdog.timeout
         if what == 'tripped':
             st = DiagnosticStatus(level=DiagnosticStatus.WARN, name='hand_sim_node: command watchdog',
