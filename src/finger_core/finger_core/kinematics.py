@@ -13,39 +13,9 @@ from .coupling import dtheta4_dtheta3, theta4_from_theta3
 from .geometry import CouplingParams, FingerGeometry
 
 
-def _rx(t):
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rz(t):
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def transforms(theta, g: FingerGeometry = FingerGeometry()) -> list[np.ndarray]:
-    """The five homogeneous transforms A1..A5 of Eq. 12, each (4, 4), for θ of shape (4,) rad."""
-    t1, t2, t3, t4 = (float(v) for v in theta)
-    mats = []
-    for rot, length in ((_rx(t1), g.L0), (_rz(t2), g.L1), (_rz(t3), g.L2), (_rz(t4), g.L3),
-                        (np.eye(3), g.L4)):
-        a = np.eye(4)
-        a[:3, :3] = rot
-        a[1, 3] = length
-        mats.append(a)
-    return mats
-
-
-def fk_transform(theta, g: FingerGeometry = FingerGeometry()) -> np.ndarray:
-    """Eq. 12: A = A1 A2 A3 A4 A5, the fingertip pose in the base frame, shape (4, 4)."""
-    a = np.eye(4)
-    for m in transforms(theta, g):
-        a = a @ m
-    return a
-
-
-def _eq12(t1: float, t2: float, t3: float, t4: float, g: FingerGeometry):
-    """Eq. 12 in closed form, plain floats: the fingertip position (x, y, z) m and the
+def eq12(t1: float, t2: float, t3: float, t4: float, g: FingerGeometry = FingerGeometry()):
+    """Eq. 12 (A = A1 A2 A3 A4 A5, the fingertip in the base frame O0) in closed form, plain
+    floats, θ1..θ4 rad: the fingertip position (x, y, z) m and the
     Jacobian ∂X/∂θ (m/rad) as ``(j1, j2, j3)``, the rows of x, y, z, each 4 floats.
 
     With the planar chain v = L1 ŷ + Rz(θ2)(L2 ŷ + Rz(θ3)(L3 ŷ + Rz(θ4) L4 ŷ)),
@@ -71,24 +41,17 @@ def _eq12(t1: float, t2: float, t3: float, t4: float, g: FingerGeometry):
     return pos, jac
 
 
-#: public name of the plain-float Eq. 12 for other packages' per-step paths (the IK solver)
-eq12_floats = _eq12
-
-
 def forward_kinematics(theta, g: FingerGeometry = FingerGeometry()) -> np.ndarray:
-    """Eq. 12: fingertip position [x, y, z] (3,) m in the base frame from θ (4,) rad.
-
-    Closed form of A1..A5: with the planar chain
-    v = L1 ŷ + Rz(θ2)(L2 ŷ + Rz(θ3)(L3 ŷ + Rz(θ4) L4 ŷ)), position = L0 ŷ + Rx(θ1) v.
-    """
+    """Eq. 12: fingertip position [x, y, z] (3,) m in the base frame from θ (4,) rad
+    (the position of :func:`eq12` as an array)."""
     t1, t2, t3, t4 = map(float, theta)
-    return np.array(_eq12(t1, t2, t3, t4, g)[0])
+    return np.array(eq12(t1, t2, t3, t4, g)[0])
 
 
 def jacobian(theta, g: FingerGeometry = FingerGeometry()) -> np.ndarray:
     """Positional Jacobian ∂X/∂θ of Eq. 12, shape (3, 4), m/rad, θ (4,) rad (θ4 free)."""
     t1, t2, t3, t4 = map(float, theta)
-    return np.array(_eq12(t1, t2, t3, t4, g)[1])
+    return np.array(eq12(t1, t2, t3, t4, g)[1])
 
 
 def forward_kinematics_rate(theta, theta_dot, g: FingerGeometry = FingerGeometry()):
@@ -101,7 +64,7 @@ def forward_kinematics_rate(theta, theta_dot, g: FingerGeometry = FingerGeometry
     """
     t1, t2, t3, t4 = theta
     w1, w2, w3, w4 = theta_dot
-    pos, (j1, j2, j3) = _eq12(float(t1), float(t2), float(t3), float(t4), g)
+    pos, (j1, j2, j3) = eq12(float(t1), float(t2), float(t3), float(t4), g)
     return pos, (j1[0] * w1 + j1[1] * w2 + j1[2] * w3 + j1[3] * w4,
                  j2[0] * w1 + j2[1] * w2 + j2[2] * w3 + j2[3] * w4,
                  j3[0] * w1 + j3[1] * w2 + j3[2] * w3 + j3[3] * w4)

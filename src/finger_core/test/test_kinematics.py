@@ -4,7 +4,7 @@ import pytest
 from finger_core.coupling import dtheta4_dtheta3, fit_polynomial, theta4_from_theta3
 from finger_core.geometry import CouplingParams, FingerGeometry
 from finger_core.kinematics import (coupled_forward_kinematics, coupled_jacobian,
-                                    fk_transform, forward_kinematics, forward_kinematics_rate,
+                                    eq12, forward_kinematics, forward_kinematics_rate,
                                     jacobian)
 
 RNG = np.random.default_rng(0)
@@ -16,9 +16,33 @@ def random_q(n):
     return lo + (hi - lo) * RNG.random((n, 4))
 
 
+def transforms(theta, g: FingerGeometry = FingerGeometry()) -> list[np.ndarray]:
+    """Test oracle: the five homogeneous transforms A1..A5 of Eq. 12 as printed, each (4, 4)."""
+    def rx(t):
+        c, s = np.cos(t), np.sin(t)
+        return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+    def rz(t):
+        c, s = np.cos(t), np.sin(t)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    mats = []
+    for rot, length in ((rx(theta[0]), g.L0), (rz(theta[1]), g.L1), (rz(theta[2]), g.L2),
+                        (rz(theta[3]), g.L3), (np.eye(3), g.L4)):
+        a = np.eye(4)
+        a[:3, :3] = rot
+        a[1, 3] = length
+        mats.append(a)
+    return mats
+
+
 def test_closed_form_equals_product_of_eq12_matrices():
     for q in random_q(200):
-        assert np.allclose(fk_transform(q)[:3, 3], forward_kinematics(q), atol=1e-15)
+        a = np.linalg.multi_dot(transforms(q))
+        assert np.allclose(a[:3, 3], forward_kinematics(q), atol=1e-15)
+        pos, jac = eq12(*map(float, q))
+        assert np.array(pos).tolist() == forward_kinematics(q).tolist()
+        assert np.array(jac).tolist() == jacobian(q).tolist()
 
 
 def test_zero_pose_points_along_y():
@@ -35,7 +59,6 @@ def test_eq13_holds_for_every_pose():
 
 def test_eq15_distance_joint3_to_tip():
     """Eq. 15's right-hand side: |tip - joint 3|² = L3² + L4² + 2 L3 L4 cos θ4."""
-    from finger_core.kinematics import transforms
     g = FingerGeometry()
     for q in random_q(200):
         a = transforms(q, g)

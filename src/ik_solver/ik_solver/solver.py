@@ -28,7 +28,7 @@ import numpy as np
 from finger_core.coupling import dtheta4_dtheta3, theta4_from_theta3
 from finger_core.errors import ConfigError, InputError
 from finger_core.geometry import Finger
-from finger_core.kinematics import coupled_forward_kinematics, coupled_jacobian, eq12_floats
+from finger_core.kinematics import coupled_forward_kinematics, coupled_jacobian, eq12
 
 
 METHODS = ('newton', 'scipy')
@@ -206,16 +206,16 @@ class IKSolver:
 
     def _planar_fk(self, th2: float, th3: float):
         """Planar reach (vx, vy) m of Eq. 12 at θ1 = 0, θ4 = f(θ3) (Eq. 17): finger_core's
-        plain-float Eq. 12 (``eq12_floats``), the same bits as ``forward_kinematics``."""
-        pos = eq12_floats(0.0, th2, th3, self._theta4(th3), self._g)[0]
+        plain-float Eq. 12 (``eq12``), the same bits as ``forward_kinematics``."""
+        pos = eq12(0.0, th2, th3, self._theta4(th3), self._g)[0]
         # forward_kinematics gives y = L0 + vy cos 0; the planar reach is y - L0
         return pos[0], pos[1] - self._L[0]
 
     def _planar_jac(self, th2: float, th3: float):
         """2x2 Jacobian of the planar reach w.r.t. (θ2, θ3) with θ4 = f(θ3): the chain rule
-        on finger_core's ∂X/∂θ (Eq. 12, ``eq12_floats`` at θ1 = 0) and dθ4/dθ3 (Eq. 17),
+        on finger_core's ∂X/∂θ (Eq. 12, ``eq12`` at θ1 = 0) and dθ4/dθ3 (Eq. 17),
         i.e. the rows x, y of its coupled Jacobian."""
-        jx, jy, _ = eq12_floats(0.0, th2, th3, self._theta4(th3), self._g)[1]
+        jx, jy, _ = eq12(0.0, th2, th3, self._theta4(th3), self._g)[1]
         k = dtheta4_dtheta3(th3, self._c)
         return jx[1], jx[2] + jx[3] * k, jy[1], jy[2] + jy[3] * k
 
@@ -309,9 +309,9 @@ class IKSolver:
         return [th1, float(sol.x[0]), float(sol.x[1])], int(sol.nfev)
 
     def _residual(self, th, tx, ty, tz) -> float:
-        """|FK(θ) - x| m, θ4 coupled: finger_core's plain-float Eq. 12 (``eq12_floats``)."""
+        """|FK(θ) - x| m, θ4 coupled: finger_core's plain-float Eq. 12 (``eq12``)."""
         t3 = float(th[2])
-        x, y, z = eq12_floats(float(th[0]), float(th[1]), t3, self._theta4(t3), self._g)[0]
+        x, y, z = eq12(float(th[0]), float(th[1]), t3, self._theta4(t3), self._g)[0]
         ex, ey, ez = x - tx, y - ty, z - tz
         return math.sqrt(ex * ex + ey * ey + ez * ez)
 
