@@ -30,6 +30,7 @@ import numpy as np
 from finger_core.config import dataclass_from_dict, load_yaml
 from finger_core.errors import ConfigError
 from finger_core.kinematics import coupled_forward_kinematics
+from finger_core.profile import min_jerk_fraction
 
 #: MuJoCo integrators accepted by ``physics.integrator`` (names as in MJCF).
 INTEGRATORS = ('Euler', 'RK4', 'implicit', 'implicitfast')
@@ -89,12 +90,6 @@ def _vector(obj, name: str, key: str, n: int) -> np.ndarray:
     return np.asarray(v, dtype=float)
 
 
-def min_jerk(t: float, duration: float) -> float:
-    """Quintic minimum-jerk profile s(t) in [0, 1] (zero start/end velocity and acceleration)."""
-    x = min(max(t / duration, 0.0), 1.0)
-    return x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
-
-
 def tip_on_min_jerk(t: float, theta_final=PAPER_THETA_FINAL,
                     duration: float = PAPER_TRAJECTORY_DURATION) -> np.ndarray:
     """Fingertip position (3,) m in finger_base at time t (s) of the Section 4.2 trajectory.
@@ -105,11 +100,15 @@ def tip_on_min_jerk(t: float, theta_final=PAPER_THETA_FINAL,
     this point at t = 0.48 s: the surface is placed so that the desired free-space
     trajectory first touches it at 0.48 s.
     """
-    th = np.asarray(theta_final, dtype=float) * min_jerk(t, duration)
+    th = np.asarray(theta_final, dtype=float) * min_jerk_fraction(t, duration)
     return coupled_forward_kinematics(th)
 
 
-_DEFAULT_TIP = tuple(float(v) for v in tip_on_min_jerk(PAPER_CONTACT_TIME))
+#: ``tip_on_min_jerk(PAPER_CONTACT_TIME)`` as it was computed before the profile became one
+#: function (finger_core.profile): the former copy's Horner form gave s(0.96) one ulp lower,
+#: y 1.1e-16 m further out. Kept as the literal so that every scenario's time series stays
+#: bit-identical; test_sim_config checks it against tip_on_min_jerk to 1e-15 m.
+_DEFAULT_TIP = (0.055187928677549736, 0.07001035638616548, 0.0)
 
 
 @dataclass(frozen=True)

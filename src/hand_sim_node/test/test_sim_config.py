@@ -8,8 +8,7 @@ from finger_core.config import dataclass_from_dict
 from finger_core.errors import ConfigError
 from hand_sim_node.sim_config import (PAPER_CONTACT_TIME, MotionConfig, PhysicsConfig,
                                       PlacementConfig, SimConfig, StepMotion, TendonConfig,
-                                      VelocityMotion,
-                                      min_jerk, tip_on_min_jerk)
+                                      VelocityMotion, tip_on_min_jerk)
 
 
 def test_defaults_are_the_paper_case():
@@ -22,7 +21,7 @@ def test_defaults_are_the_paper_case():
     assert c.sensor.lowpass_cutoff == 0.0 and c.sensor.noise_std == (0.0, 0.0, 0.0)
     # the default placement is the Section 4.2 trajectory at 0.48 s
     assert np.allclose(c.environment.placement.tip_at_contact, tip_on_min_jerk(PAPER_CONTACT_TIME),
-                       atol=1e-12)
+                       rtol=0.0, atol=1e-15)
     n = c.environment.placement.unit_normal
     assert np.allclose(n, np.array([-3.0, 6.0, 0.0]) / np.sqrt(45.0))
 
@@ -39,11 +38,6 @@ def test_every_leaf_is_a_ros_parameter_type():
         assert isinstance(v, (bool, int, float, str, tuple)), name
         if isinstance(v, tuple):
             assert all(isinstance(x, float) for x in v), name
-
-
-def test_min_jerk_profile():
-    assert min_jerk(0.0, 0.5) == 0.0 and min_jerk(0.5, 0.5) == 1.0 and min_jerk(1.0, 0.5) == 1.0
-    assert min_jerk(0.25, 0.5) == pytest.approx(0.5)
 
 
 def test_from_dict_overrides_and_coerces():

@@ -10,7 +10,8 @@ from finger_core.coupling import theta4_from_theta3
 from finger_core.errors import ConfigError, InputError, SimulationInstabilityError
 from finger_core.kinematics import coupled_joints
 from finger_core.tendons import motor_torque, nullspace_pretension, tendon_matrix
-from hand_sim_node.sim_config import SimConfig, min_jerk
+from finger_core.profile import min_jerk_fraction as min_jerk
+from hand_sim_node.sim_config import SimConfig
 from hand_sim_node.simulator import FINGER_XML, SCENE_XML, FingerSimulator, SimState
 
 R = tendon_matrix()

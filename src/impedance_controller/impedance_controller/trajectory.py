@@ -15,21 +15,9 @@ from finger_core.coupling import dtheta4_dtheta3, theta4_from_theta3
 from finger_core.errors import ConfigError, InputError
 from finger_core.geometry import CouplingParams, FingerGeometry
 from finger_core.kinematics import forward_kinematics_rate
+from finger_core.profile import min_jerk
 
 from .common import require
-
-
-def min_jerk(tau: float):
-    """Normalized quintic s(τ) = 10τ³ - 15τ⁴ + 6τ⁵ on τ ∈ [0, 1] (clamped): (s, ds/dτ, d²s/dτ²)."""
-    if tau <= 0.0:
-        return 0.0, 0.0, 0.0
-    if tau >= 1.0:
-        return 1.0, 0.0, 0.0
-    t2 = tau * tau
-    s = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2)
-    ds = 30.0 * t2 * (1.0 - tau) ** 2
-    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
-    return s, ds, dds
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,8 @@ from finger_core.coupling import theta4_from_theta3
 from finger_core.errors import ConfigError, InputError
 from finger_core.kinematics import forward_kinematics, jacobian
 
-from impedance_controller.trajectory import MinJerkTrajectory, TrajectoryParams, min_jerk
+from finger_core.profile import min_jerk
+from impedance_controller.trajectory import MinJerkTrajectory, TrajectoryParams
 
 
 def test_endpoints_and_hold():
