@@ -1,19 +1,20 @@
 """Loading YAML configuration with errors that name the file and the key.
 
-Parameter dataclasses validate themselves; this module only turns files into plain dicts
-and checks structure (unknown keys, types) so a typo is refused, never ignored.
+Parameter dataclasses validate themselves (``finger_core.validation``); this module turns
+files into plain dicts and checks structure (unknown keys; types and ranges through the
+same ``validation.check_value`` the dataclasses use) so a typo is refused, never ignored.
 """
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import re
-from typing import Any, Mapping
+from typing import Mapping
 
 import yaml
 
 from .errors import ConfigError
+from .validation import check_value
 
 
 class _Loader(yaml.SafeLoader):
@@ -48,39 +49,6 @@ def load_yaml(path: str | os.PathLike) -> dict:
     return data
 
 
-def _check_value(key: str, value: Any, default: Any, source: str | None) -> Any:
-    """Coerce ``value`` to the type of ``default`` (the field's default), or raise."""
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ConfigError(key, f'must be a boolean, got {value!r}', source)
-        return value
-    if isinstance(default, int) and not isinstance(default, bool):
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(key, f'must be an integer, got {value!r}', source)
-        return value
-    if isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(key, f'must be a number, got {value!r}', source)
-        if math.isnan(float(value)):
-            raise ConfigError(key, f'must be a number, got {value!r}', source)
-        return float(value)
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise ConfigError(key, f'must be a string, got {value!r}', source)
-        return value
-    if isinstance(default, tuple):
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(key, f'must be a list of {len(default)} values, got {value!r}', source)
-        if default and all(isinstance(d, str) for d in default):
-            # a list of names: any length
-            return tuple(_check_value(f'{key}[{i}]', v, '', source) for i, v in enumerate(value))
-        if len(default) and len(value) != len(default):
-            raise ConfigError(key, f'must have {len(default)} entries, got {len(value)}', source)
-        return tuple(_check_value(f'{key}[{i}]', v, d, source)
-                     for i, (v, d) in enumerate(zip(value, default))) if len(default) else tuple(value)
-    return value
-
-
 def dataclass_from_dict(cls, data: Mapping | None, prefix: str = '', source: str | None = None):
     """Build the frozen dataclass ``cls`` from ``data``, refusing unknown keys and wrong types.
 
@@ -103,12 +71,10 @@ def dataclass_from_dict(cls, data: Mapping | None, prefix: str = '', source: str
         if dataclasses.is_dataclass(default):
             kwargs[name] = dataclass_from_dict(type(default), data.get(name), key, source)
         elif name in data:
-            kwargs[name] = _check_value(key, data[name], default, source)
-            rng = (f.metadata or {}).get('range')
-            v = kwargs[name]
-            if rng is not None and isinstance(v, (int, float)) and not isinstance(v, bool) \
-                    and not rng[0] <= v <= rng[1]:
-                raise ConfigError(key, f'must be in [{rng[0]}, {rng[1]}], got {v!r}', source)
+            try:
+                kwargs[name] = check_value(key, data[name], default, f.metadata)
+            except ConfigError as exc:
+                raise ConfigError(exc.key, exc.reason, source) from None
     try:
         return cls(**kwargs)
     except ConfigError as exc:

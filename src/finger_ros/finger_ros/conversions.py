@@ -9,18 +9,15 @@ from geometry_msgs.msg import PointStamped, WrenchStamped
 from sensor_msgs.msg import JointState
 
 from finger_core.errors import InputError
+from finger_core.validation import finite_array
 
 
 _isfinite = math.isfinite
 
 
 def _finite(values, topic: str, what: str) -> np.ndarray:
-    # math.isfinite over the few values of a message beats np.isfinite + np.all on them
-    for v in values:
-        if not _isfinite(v):
-            arr = np.asarray(values, dtype=float)
-            raise InputError(f'{topic}: {what} contains NaN or Inf: {arr.tolist()}')
-    return np.array(values, dtype=float)
+    """``values`` as a finite float64 array, InputError naming the topic and the field."""
+    return finite_array(values, None, f'{topic}: {what}')
 
 
 def named_arrays(msg: JointState, names: tuple[str, ...], topic: str,
@@ -89,15 +86,6 @@ def fill_wrench(msg: WrenchStamped, w) -> WrenchStamped:
 def point_to_array(msg: PointStamped, topic: str) -> np.ndarray:
     p = msg.point
     return _finite([p.x, p.y, p.z], topic, 'point')
-
-
-def fill_point(msg: PointStamped, p) -> PointStamped:
-    msg.point.x, msg.point.y, msg.point.z = (float(v) for v in p)
-    return msg
-
-
-def all_finite(values) -> bool:
-    return all(math.isfinite(float(v)) for v in values)
 
 
 # ---------------------------------------------------------------------------------------

@@ -1,15 +1,17 @@
 """ROS parameters declared from the frozen, self-validating parameter dataclasses.
 
 Each dataclass field becomes a parameter with a dotted name (``environment.stiffness``), its
-type from the default, a descriptor with a description (``field(metadata={'description':
-..., 'range': (lo, hi)})`` when the dataclass provides it) and, for numbers, a range.
+type from the default, and a descriptor built from the field's metadata, the one source of
+its constraints (``finger_core.validation``: description, range, > 0, choices, read-only).
 Values from ``--params-file`` are validated by building the dataclass; a bad value makes the
 node refuse to start with a ConfigError naming the parameter. Run-time changes go through
 ``add_on_set_parameters_callback`` and are rejected with the dataclass's reason.
 """
 from __future__ import annotations
 
+import array
 import dataclasses
+import math
 from typing import Any, Callable
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -19,6 +21,7 @@ from rclpy.parameter import Parameter
 
 from finger_core.config import dataclass_from_dict
 from finger_core.errors import ConfigError
+from finger_core.validation import describe_range
 
 
 def flatten(cls, prefix: str = '') -> list[tuple[str, Any, dataclasses.Field]]:
@@ -48,16 +51,29 @@ def _ros_value(default):
 
 
 def _descriptor(name: str, default, f: dataclasses.Field, owner: str) -> ParameterDescriptor:
+    """The ROS descriptor of one field, from the same metadata ``finger_core.validation``
+    checks: description, FloatingPointRange/IntegerRange for a bounded number, the other
+    constraints (> 0, choices, per-entry range) as ``additional_constraints`` text."""
     meta = dict(f.metadata) if f.metadata else {}
     desc = meta.get('description') or f'{owner}.{f.name}'
     # dynamic typing: an integer in a params file for a float parameter is accepted and the
     # dataclass coerces it; any other type mismatch is refused by the dataclass, by name
     d = ParameterDescriptor(name=name, description=desc, dynamic_typing=True)
     rng = meta.get('range')
-    if rng is not None and isinstance(default, float):
+    bounded = rng is not None and None not in rng and all(math.isfinite(v) for v in rng)
+    if bounded and isinstance(default, float):
         d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]))]
-    elif rng is not None and isinstance(default, int) and not isinstance(default, bool):
+    elif bounded and isinstance(default, int) and not isinstance(default, bool):
         d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
+    constraints = []
+    text = describe_range(meta)
+    if text:
+        constraints.append(('each entry ' if isinstance(default, tuple) else '') + text)
+    if meta.get('choices'):
+        constraints.append('one of ' + ', '.join(map(repr, meta['choices'])))
+    if isinstance(default, tuple) and default and not all(isinstance(v, str) for v in default):
+        constraints.insert(0, f'{len(default)} values')
+    d.additional_constraints = '; '.join(constraints)
     if meta.get('read_only'):
         d.read_only = True
     return d
@@ -70,7 +86,8 @@ def unflatten(values: dict[str, Any]) -> dict:
         parts = name.split('.')
         for p in parts[:-1]:
             node = node.setdefault(p, {})
-        node[parts[-1]] = list(v) if isinstance(v, (list, tuple)) else v
+        # rclpy hands array parameters as array.array (set at run time) or lists
+        node[parts[-1]] = list(v) if isinstance(v, (list, tuple, array.array)) else v
     return tree
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from finger_core.errors import ConfigError
+from finger_core.validation import check_fields
 
 from .sim_config import SimConfig
 from .watchdog import WatchdogParams
@@ -15,7 +15,8 @@ class SimNodeParams:
     """Parameters of the node itself (the physics is configured by ``SimConfig``)."""
 
     mode: str = field(default='lockstep', metadata={
-        'description': "'lockstep' (deterministic, waits for each command) or 'realtime' (wall-clock paced)"})
+        'description': "'lockstep' (deterministic, waits for each command) or 'realtime' (wall-clock paced)",
+        'choices': ('lockstep', 'realtime')})
     lockstep_delay: int = field(default=1, metadata={
         'description': 'D >= 1: the command applied over step k->k+1 comes from the state of step k-D+1',
         'range': (1, 10)})
@@ -44,10 +45,7 @@ class SimNodeParams:
     watchdog: WatchdogParams = field(default_factory=WatchdogParams)
 
     def __post_init__(self):
-        if self.mode not in ('lockstep', 'realtime'):
-            raise ConfigError('mode', f"must be 'lockstep' or 'realtime', got {self.mode!r}")
-        if not self.real_time_factor > 0:
-            raise ConfigError('real_time_factor', f'must be > 0, got {self.real_time_factor!r}')
+        check_fields(self)
 
 
 #: (prefix, dataclass) pairs the node declares as parameters; '' = top level.

@@ -20,8 +20,6 @@ ROS parameter (``environment.stiffness``, ...).
 """
 from __future__ import annotations
 
-import dataclasses
-import math
 import os
 from dataclasses import dataclass, field
 
@@ -31,6 +29,7 @@ from finger_core.config import dataclass_from_dict, load_yaml
 from finger_core.errors import ConfigError
 from finger_core.kinematics import coupled_forward_kinematics
 from finger_core.profile import min_jerk_fraction
+from finger_core.validation import check_fields
 
 #: MuJoCo integrators accepted by ``physics.integrator`` (names as in MJCF).
 INTEGRATORS = ('Euler', 'RK4', 'implicit', 'implicitfast')
@@ -41,53 +40,6 @@ MOTION_KINDS = ('static', 'step', 'velocity')
 PAPER_THETA_FINAL = (0.0, -0.17, -1.25)
 PAPER_TRAJECTORY_DURATION = 0.5
 PAPER_CONTACT_TIME = 0.48
-
-
-def _coerce_numbers(obj, prefix: str):
-    """Store ints given for float fields as floats; refuse non-numbers, naming the key."""
-    for f in dataclasses.fields(obj):
-        if f.type not in ('float', float):
-            continue
-        v = getattr(obj, f.name)
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
-            raise ConfigError(f'{prefix}.{f.name}', f'must be a number, got {v!r}')
-        object.__setattr__(obj, f.name, float(v))
-
-
-def _finite(key: str, v: float):
-    if not math.isfinite(v):
-        raise ConfigError(key, f'must be finite, got {v!r}')
-
-
-def _positive(key: str, v: float, upper: float | None = None, unit: str = ''):
-    _finite(key, v)
-    if not v > 0.0:
-        raise ConfigError(key, f'must be > 0{unit}, got {v!r}')
-    if upper is not None and v > upper:
-        raise ConfigError(key, f'must be <= {upper}{unit}, got {v!r}')
-
-
-def _nonnegative(key: str, v: float, upper: float | None = None, unit: str = ''):
-    _finite(key, v)
-    if v < 0.0:
-        raise ConfigError(key, f'must be >= 0{unit}, got {v!r}')
-    if upper is not None and v > upper:
-        raise ConfigError(key, f'must be <= {upper}{unit}, got {v!r}')
-
-
-def _vector(obj, name: str, key: str, n: int) -> np.ndarray:
-    """Validate field ``name`` of ``obj`` as n finite numbers and store it as a tuple of floats."""
-    v = getattr(obj, name)
-    if isinstance(v, np.ndarray):
-        v = v.tolist()
-    if not isinstance(v, (tuple, list)) or len(v) != n:
-        raise ConfigError(key, f'must be a list of {n} numbers, got {v!r}')
-    for i, x in enumerate(v):
-        if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)) \
-                or not math.isfinite(x):
-            raise ConfigError(key, f'entry {i} must be a finite number, got {x!r}')
-    object.__setattr__(obj, name, tuple(float(x) for x in v))
-    return np.asarray(v, dtype=float)
 
 
 def tip_on_min_jerk(t: float, theta_final=PAPER_THETA_FINAL,
@@ -120,20 +72,13 @@ class PhysicsConfig:
     substeps: int = field(default=4, metadata={
         'description': 'MuJoCo physics steps per control period', 'range': (1, 1000)})
     integrator: str = field(default='implicitfast', metadata={
-        'description': "MuJoCo integrator: 'Euler', 'RK4', 'implicit' or 'implicitfast'"})
+        'description': "MuJoCo integrator: 'Euler', 'RK4', 'implicit' or 'implicitfast'",
+        'choices': INTEGRATORS})
     gravity: tuple = field(default=(0.0, 0.0, -9.81), metadata={
         'description': 'gravity (3,) m/s^2 in finger_base (= the MuJoCo world frame)'})
 
     def __post_init__(self):
-        _coerce_numbers(self, 'physics')
-        _positive('physics.control_dt', self.control_dt, 0.1, ' s')
-        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) \
-                or not 1 <= self.substeps <= 1000:
-            raise ConfigError('physics.substeps', f'must be an integer in [1, 1000], got {self.substeps!r}')
-        if self.integrator not in INTEGRATORS:
-            raise ConfigError('physics.integrator',
-                              f'must be one of {", ".join(INTEGRATORS)}, got {self.integrator!r}')
-        _vector(self, 'gravity', 'physics.gravity', 3)
+        check_fields(self, 'physics')
 
     @property
     def timestep(self) -> float:
@@ -170,17 +115,10 @@ class TendonConfig:
         'range': (0.0, 1e6)})
 
     def __post_init__(self):
-        _coerce_numbers(self, 'tendons')
-        _positive('tendons.stiffness', self.stiffness, unit=' N/m')
-        _nonnegative('tendons.damping', self.damping, unit=' N s/m')
-        _positive('tendons.pretension', self.pretension, unit=' N')
-        _positive('tendons.screw_pitch', self.screw_pitch, 0.1, ' m')
-        _positive('tendons.max_tension', self.max_tension, unit=' N')
+        check_fields(self, 'tendons')
         if self.max_tension <= self.pretension:
             raise ConfigError('tendons.max_tension',
                               f'must exceed the pretension {self.pretension} N, got {self.max_tension!r}')
-        _positive('tendons.spool_travel', self.spool_travel, 1.0, ' m')
-        _nonnegative('tendons.slack_threshold', self.slack_threshold, unit=' N')
 
 
 @dataclass(frozen=True)
@@ -199,8 +137,8 @@ class PlacementConfig:
         'description': 'contact normal (3,), out of the surface, normalized; z must be 0'})
 
     def __post_init__(self):
-        _vector(self, 'tip_at_contact', 'environment.placement.tip_at_contact', 3)
-        n = _vector(self, 'normal', 'environment.placement.normal', 3)
+        check_fields(self, 'environment.placement')
+        n = np.asarray(self.normal, dtype=float)
         norm = float(np.linalg.norm(n))
         if not norm > 1e-9:
             raise ConfigError('environment.placement.normal', f'must be non-zero, got {self.normal!r}')
@@ -227,13 +165,7 @@ class StepMotion:
         'description': 'step ramp duration (s)', 'range': (1e-6, 10.0)})
 
     def __post_init__(self):
-        _coerce_numbers(self, 'environment.motion.step')
-        _nonnegative('environment.motion.step.time', self.time, unit=' s')
-        _finite('environment.motion.step.distance', self.distance)
-        if abs(self.distance) > 0.05:
-            raise ConfigError('environment.motion.step.distance',
-                              f'must be within +-0.05 m, got {self.distance!r}')
-        _positive('environment.motion.step.duration', self.duration, 10.0, ' s')
+        check_fields(self, 'environment.motion.step')
 
 
 @dataclass(frozen=True)
@@ -250,12 +182,7 @@ class VelocityMotion:
         'description': 'time (s) the sliding starts', 'range': (0.0, 1e6)})
 
     def __post_init__(self):
-        _coerce_numbers(self, 'environment.motion.velocity')
-        _finite('environment.motion.velocity.velocity', self.velocity)
-        if abs(self.velocity) > 1.0:
-            raise ConfigError('environment.motion.velocity.velocity',
-                              f'must be within +-1 m/s, got {self.velocity!r}')
-        _nonnegative('environment.motion.velocity.start_time', self.start_time, unit=' s')
+        check_fields(self, 'environment.motion.velocity')
 
 
 @dataclass(frozen=True)
@@ -263,14 +190,13 @@ class MotionConfig:
     """Prescribed motion of the surface: ``kind`` selects which sub-section applies."""
 
     kind: str = field(default='static', metadata={
-        'description': "'static', 'step' (along the normal) or 'velocity' (along the axis)"})
+        'description': "'static', 'step' (along the normal) or 'velocity' (along the axis)",
+        'choices': MOTION_KINDS})
     step: StepMotion = field(default_factory=StepMotion)
     velocity: VelocityMotion = field(default_factory=VelocityMotion)
 
     def __post_init__(self):
-        if self.kind not in MOTION_KINDS:
-            raise ConfigError('environment.motion.kind',
-                              f'must be one of {", ".join(MOTION_KINDS)}, got {self.kind!r}')
+        check_fields(self, 'environment.motion')
 
     def offsets(self, t: float) -> tuple[float, float]:
         """Prescribed surface displacement at time t (s): (along +n̂, along +z), metres."""
@@ -301,11 +227,7 @@ class EnvironmentConfig:
     motion: MotionConfig = field(default_factory=MotionConfig)
 
     def __post_init__(self):
-        _coerce_numbers(self, 'environment')
-        _positive('environment.stiffness', self.stiffness, unit=' N/m')
-        _nonnegative('environment.damping', self.damping, unit=' N s/m')
-        _nonnegative('environment.friction', self.friction, 10.0)
-        _positive('environment.mass', self.mass, 100.0, ' kg')
+        check_fields(self, 'environment')
 
 
 @dataclass(frozen=True)
@@ -316,7 +238,8 @@ class SensorConfig:
     """
 
     noise_std: tuple = field(default=(0.0, 0.0, 0.0), metadata={
-        'description': 'force noise standard deviation (3,) N, Gaussian, per control step'})
+        'description': 'force noise standard deviation (3,) N, Gaussian, per control step',
+        'range': (0.0, None)})
     bias: tuple = field(default=(0.0, 0.0, 0.0), metadata={
         'description': 'force bias (3,) N'})
     lowpass_cutoff: float = field(default=0.0, metadata={
@@ -325,14 +248,7 @@ class SensorConfig:
         'description': 'seed of the noise generator (numpy default_rng)', 'range': (0, 2**31 - 1)})
 
     def __post_init__(self):
-        _coerce_numbers(self, 'sensor')
-        std = _vector(self, 'noise_std', 'sensor.noise_std', 3)
-        if np.any(std < 0.0):
-            raise ConfigError('sensor.noise_std', f'entries must be >= 0 N, got {self.noise_std!r}')
-        _vector(self, 'bias', 'sensor.bias', 3)
-        _nonnegative('sensor.lowpass_cutoff', self.lowpass_cutoff, 1e6, ' Hz')
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError('sensor.seed', f'must be an integer >= 0, got {self.seed!r}')
+        check_fields(self, 'sensor')
 
 
 def check_model_file(path: str) -> str:
@@ -372,8 +288,7 @@ class SimConfig:
     sensor: SensorConfig = field(default_factory=SensorConfig)
 
     def __post_init__(self):
-        if not isinstance(self.model_file, str):
-            raise ConfigError('model_file', f'must be a string (a path), got {self.model_file!r}')
+        check_fields(self)
         if self.model_file:
             object.__setattr__(self, 'model_file', check_model_file(self.model_file))
 

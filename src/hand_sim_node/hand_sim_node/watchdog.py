@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from finger_core.errors import ConfigError
+from finger_core.validation import check_fields
 from finger_core.tendons import tendon_displacement, tendon_matrix
 
 
@@ -30,8 +30,7 @@ class WatchdogParams:
         'description': 'spool speed limit (m/s) while ramping to the safe hold', 'range': (1e-6, 10.0)})
 
     def __post_init__(self):
-        if not self.timeout > 0:
-            raise ConfigError('watchdog.timeout', f'must be > 0 s, got {self.timeout!r}')
+        check_fields(self, 'watchdog')
 
 
 class CommandWatchdog:

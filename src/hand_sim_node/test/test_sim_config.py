@@ -71,7 +71,7 @@ def test_from_dict_overrides_and_coerces():
     ({'environment': {'motion': {'step': {'distance': 0.5}}}}, 'environment.motion.step.distance'),
     ({'environment': {'motion': {'velocity': {'start_time': -1.0}}}},
      'environment.motion.velocity.start_time'),
-    ({'sensor': {'noise_std': [0.1, -0.1, 0.0]}}, 'sensor.noise_std'),
+    ({'sensor': {'noise_std': [0.1, -0.1, 0.0]}}, 'sensor.noise_std[1]'),
     ({'sensor': {'seed': -1}}, 'sensor.seed'),
     ({'sensor': {'lowpass_cutoff': -5.0}}, 'sensor.lowpass_cutoff'),
 ])

@@ -29,6 +29,7 @@ from finger_core.coupling import dtheta4_dtheta3, theta4_from_theta3
 from finger_core.errors import ConfigError, InputError
 from finger_core.geometry import Finger
 from finger_core.kinematics import coupled_forward_kinematics, coupled_jacobian, eq12
+from finger_core.validation import check_fields, finite_floats, param
 
 
 METHODS = ('newton', 'scipy')
@@ -64,36 +65,24 @@ class IKParams:
     ``max_iterations`` per solve (each path); ``max_step`` rad per Newton step;
     ``initial_seed`` (θ1, θ2, θ3) rad for the first solve after ``reset()``."""
 
-    method: str = 'newton'
-    theta1_limits: tuple = (-0.35, 0.35)
-    theta2_limits: tuple = (-1.6, 0.3)
-    theta3_limits: tuple = (-1.6, 0.0)
-    tolerance: float = 1e-9
-    max_iterations: int = 50
-    max_step: float = 0.5
-    initial_seed: tuple = (0.0, 0.0, 0.0)
+    method: str = param('newton', 'IK path', choices=METHODS)
+    theta1_limits: tuple = param((-0.35, 0.35), 'θ1 limits [lo, hi] rad')
+    theta2_limits: tuple = param((-1.6, 0.3), 'θ2 limits [lo, hi] rad')
+    theta3_limits: tuple = param((-1.6, 0.0), 'θ3 limits [lo, hi] rad, hi <= 0 (Eq. 17)')
+    tolerance: float = param(1e-9, '|FK(θ) - x| (m) for status OK', positive=True)
+    max_iterations: int = param(50, 'iterations per solve (each path)', range=(1, None))
+    max_step: float = param(0.5, 'largest Newton step (rad)', positive=True)
+    initial_seed: tuple = param((0.0, 0.0, 0.0), 'first warm start (θ1, θ2, θ3) rad after reset()')
 
     def __post_init__(self):
-        if self.method not in METHODS:
-            raise ConfigError('method', f'must be one of {list(METHODS)}, got {self.method!r}')
+        check_fields(self)
         for k in ('theta1_limits', 'theta2_limits', 'theta3_limits'):
-            v = tuple(float(a) for a in getattr(self, k))
-            if len(v) != 2 or not all(math.isfinite(a) for a in v) or not v[0] < v[1]:
+            v = getattr(self, k)
+            if not v[0] < v[1]:
                 raise ConfigError(k, f'must be [lo, hi] rad with lo < hi, got {v!r}')
-            object.__setattr__(self, k, v)
         if self.theta3_limits[1] > 0.0:
             raise ConfigError('theta3_limits', 'upper limit must be <= 0 rad: Eq. 17 is even in '
                               f'θ3 and only its flexion branch is modelled, got {self.theta3_limits!r}')
-        for k in ('tolerance', 'max_step'):
-            v = getattr(self, k)
-            if not (math.isfinite(v) and v > 0.0):
-                raise ConfigError(k, f'must be finite and > 0, got {v!r}')
-        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
-            raise ConfigError('max_iterations', f'must be an integer >= 1, got {self.max_iterations!r}')
-        seed = tuple(float(a) for a in self.initial_seed)
-        if len(seed) != 3 or not all(math.isfinite(a) for a in seed):
-            raise ConfigError('initial_seed', f'must be 3 finite angles rad, got {seed!r}')
-        object.__setattr__(self, 'initial_seed', seed)
 
     @property
     def lower(self) -> tuple:
@@ -134,19 +123,8 @@ class IKSolver:
         ``seed`` (3,) or (4,) rad overrides the warm start. Non-finite or wrong-shape ``x``
         or ``seed`` raise InputError; an unreachable ``x`` gives status CLAMPED.
         """
-        if type(x) is np.ndarray and x.shape == (3,) and x.dtype == np.float64:
-            tx, ty, tz = x.tolist()   # the common case (every control step): plain floats
-            if not (math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
-                raise InputError(f'x: expected a finite (3,) position in m, got {x!r}')
-            xa = x
-        else:
-            try:
-                xa = np.asarray(x, dtype=float)
-            except (TypeError, ValueError):
-                raise InputError(f'x: not a numeric array: {x!r}') from None
-            if xa.shape != (3,) or not np.all(np.isfinite(xa)):
-                raise InputError(f'x: expected a finite (3,) position in m, got {xa!r}')
-            tx, ty, tz = float(xa[0]), float(xa[1]), float(xa[2])
+        tx, ty, tz = finite_floats(x, 3, 'x (m)')
+        xa = x if type(x) is np.ndarray and x.dtype == np.float64 else np.array((tx, ty, tz))
         start = self._seed(seed) if seed is not None else self._prev
         th1 = self._theta1(ty, tz, start[0])
         if self._newton:
@@ -167,12 +145,9 @@ class IKSolver:
 
     # -- pieces -------------------------------------------------------------------------
     def _seed(self, seed) -> list:
-        try:
-            s = np.asarray(seed, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f'seed: not a numeric array: {seed!r}') from None
-        if s.shape not in ((3,), (4,)) or not np.all(np.isfinite(s)):
-            raise InputError(f'seed: expected finite (3,) or (4,) angles in rad, got {s!r}')
+        s = finite_floats(seed, None, 'seed (rad)')
+        if len(s) not in (3, 4):
+            raise InputError(f'seed (rad): expected shape (3,) or (4,), got ({len(s)},)')
         p = self.params
         return [_clip(float(s[i]), p.lower[i], p.upper[i]) for i in range(3)]
 

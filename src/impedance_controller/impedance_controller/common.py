@@ -22,6 +22,7 @@ from typing import Mapping
 import numpy as np
 from finger_core.config import dataclass_from_dict
 from finger_core.errors import ConfigError, InputError
+from finger_core.validation import finite_floats
 
 #: metres per controller length unit
 LENGTH_UNITS = {'mm': 1e-3, 'm': 1.0}
@@ -34,44 +35,13 @@ GATE_MODES = ('contact', 'none')
 DIAGONAL_KEYS = ('Md', 'Bd', 'Kd')
 
 
-_isfinite = math.isfinite
 _ZERO3 = (0.0, 0.0, 0.0)
-_F64 = np.dtype(float)
-
-
-def floats(value, n: int, name: str) -> tuple:
-    """``value`` (shape (n,): an array, list or tuple of numbers) as a tuple of ``n`` finite
-    Python floats; InputError naming ``name`` for another shape, a non-number or NaN/±Inf.
-
-    The common cases (a float64 array of shape (n,), a list or tuple of n numbers) are
-    converted without building an array; anything else goes through ``np.asarray``.
-    """
-    tv = type(value)
-    out = None
-    if tv is np.ndarray and value.shape == (n,) and value.dtype == _F64:
-        out = tuple(value.tolist())
-    elif (tv is tuple or tv is list) and len(value) == n:
-        try:
-            out = tuple(map(float, value))
-        except (TypeError, ValueError):
-            pass                            # let np.asarray name the problem
-    if out is None:
-        try:
-            a = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f'{name}: not a numeric array: {value!r}') from None
-        if a.shape != (n,):
-            raise InputError(f'{name}: expected shape ({n},), got {a.shape}')
-        out = tuple(a.tolist())
-    # a finite sum means finite values; a non-finite one may be an overflow: check each
-    if not _isfinite(sum(out)) and not all(map(_isfinite, out)):
-        raise InputError(f'{name}: non-finite value in {list(out)}')
-    return out
 
 
 def vec3(value, name: str) -> tuple:
-    """``value`` as 3 finite floats (a tuple, see ``floats``); InputError naming ``name``."""
-    return floats(value, 3, name)
+    """``value`` as 3 finite floats (a tuple, ``finger_core.validation.finite_floats``);
+    InputError naming ``name``."""
+    return finite_floats(value, 3, name)
 
 
 def check_dt(dt) -> float:

@@ -14,8 +14,9 @@ import numpy as np
 from finger_core.errors import ConfigError
 from finger_core.geometry import FingerGeometry
 from finger_core.kinematics import forward_kinematics_rate
+from finger_core.validation import check_fields, finite_floats
 
-from .common import check_dt, floats, vec3
+from .common import check_dt, vec3
 from .controller import CONTROLLERS
 from .trajectory import MinJerkTrajectory, TrajectoryParams
 
@@ -44,9 +45,7 @@ class ImpedanceNodeParams:
         if self.controller not in CONTROLLERS:
             raise ConfigError('controller', f'unknown force law {self.controller!r} '
                               f'(known: {", ".join(CONTROLLERS)})')
-        fd = np.asarray(self.desired_force, dtype=float)
-        if fd.shape != (3,) or not np.all(np.isfinite(fd)):
-            raise ConfigError('desired_force', f'must be 3 finite numbers (N), got {self.desired_force!r}')
+        check_fields(self)
 
     def law_params(self):
         return getattr(self, self.controller)
@@ -108,8 +107,8 @@ class ImpedanceStage:
         no command reaches it): the law's states are frozen and Xr keeps its offset from Xd
         (``ForceController.step``). Malformed or non-finite input raises
         ``finger_core.errors.InputError`` and leaves the law's state unchanged."""
-        theta_e = floats(theta_e, 4, 'theta_e')
-        theta_e_dot = floats(theta_e_dot, 4, 'theta_e_dot')
+        theta_e = finite_floats(theta_e, 4, 'theta_e')
+        theta_e_dot = finite_floats(theta_e_dot, 4, 'theta_e_dot')
         fe = vec3(fe, 'fe')
         g = self.geometry
         # finite θe, θ̇e give a finite Xe, Ẋe (|J| < L0 + ... + L4 < 1 m: no overflow), so

@@ -31,56 +31,41 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from finger_core.errors import ConfigError, InputError
+from finger_core.errors import InputError
 from finger_core.geometry import TendonRadii
 from finger_core.tendons import tendon_displacement, tendon_matrix
+from finger_core.validation import check_fields, finite_floats, param
 
 
 @dataclass(frozen=True)
 class TendonControllerParams:
     """Spool limits (m, m/s) and the optional joint-space stretch correction (see module)."""
 
-    travel_limit: float = 0.025
-    rate_limit: float = 0.1
-    kp: float = 0.0
-    ki: float = 0.0
-    integral_limit: float = 0.2
+    travel_limit: float = param(0.025, 'spool travel limit |s_i| (m)', positive=True,
+                                range=(0.0, math.inf))
+    rate_limit: float = param(0.1, 'spool rate limit |ds_i/dt| (m/s)', positive=True,
+                              range=(0.0, math.inf))
+    kp: float = param(0.0, 'stretch correction, proportional gain (1)', range=(0.0, None))
+    ki: float = param(0.0, 'stretch correction, integral gain (1/s)', range=(0.0, None))
+    integral_limit: float = param(0.2, 'bound of the correction integral (rad s)', positive=True,
+                                  range=(0.0, math.inf))
     radii: TendonRadii = field(default_factory=TendonRadii)
 
     def __post_init__(self):
-        for k in ('travel_limit', 'rate_limit', 'integral_limit'):
-            v = getattr(self, k)
-            if not (isinstance(v, (int, float)) and v > 0.0 and not math.isnan(v)):
-                raise ConfigError(k, f'must be > 0, got {v!r}')
-        for k in ('kp', 'ki'):
-            v = getattr(self, k)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
-                raise ConfigError(k, f'must be finite and >= 0, got {v!r}')
+        check_fields(self)
 
 
 def _joints(v, name: str) -> np.ndarray:
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f'{name}: not a numeric array: {v!r}') from None
-    if a.shape != (4,):
-        raise InputError(f'{name}: expected shape (4,) rad, got {a.shape}')
-    if not np.all(np.isfinite(a)):
-        raise InputError(f'{name}: non-finite value in {a.tolist()}')
-    return a
+    """``v`` as a finite float64 (4,) array rad (``v`` itself if it is one already);
+    InputError naming ``name`` otherwise (``finger_core.validation.finite_floats``)."""
+    t = finite_floats(v, 4, name)
+    if type(v) is np.ndarray and v.dtype == np.float64:
+        return v
+    return np.array(t)
 
 
 _NO_SAT = np.zeros(4, dtype=bool)
 _NO_SAT.flags.writeable = False
-
-
-def _joints_fast(v, name: str) -> np.ndarray:
-    """``_joints`` with a fast path for what the loop passes: a float64 (4,) array."""
-    if type(v) is np.ndarray and v.shape == (4,) and v.dtype == np.float64:
-        a, b, c, d = v.tolist()
-        if math.isfinite(a) and math.isfinite(b) and math.isfinite(c) and math.isfinite(d):
-            return v
-    return _joints(v, name)
 
 
 class TendonPositionController:
@@ -111,8 +96,8 @@ class TendonPositionController:
         Non-finite or wrong-shape input raises InputError (state unchanged); the output is
         always finite and within the travel limit.
         """
-        tr = _joints_fast(theta_r, 'theta_r')
-        te = _joints_fast(theta_e, 'theta_e')
+        tr = _joints(theta_r, 'theta_r')
+        te = _joints(theta_e, 'theta_e')
         if type(dt) is not float:
             try:
                 dt = float(dt)
