@@ -52,6 +52,7 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
 from finger_core.errors import FingerError
+from finger_ros.stamps import sec_nanosec_to_ns
 
 ROSBAG2_VERSION = 9
 ROS_DISTRO = 'jazzy'
@@ -207,7 +208,7 @@ def stamp_ns(data: bytes) -> int | None:
     sec, nanosec = (_STAMP_LE if data[1] & 1 else _STAMP_BE).unpack_from(data, 4)
     if sec < 0:
         return None
-    return sec * 1_000_000_000 + nanosec
+    return sec_nanosec_to_ns(sec, nanosec)
 
 
 # --------------------------------------------------------------------------------------

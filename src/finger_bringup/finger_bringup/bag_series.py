@@ -11,14 +11,11 @@ import numpy as np
 
 from finger_core.geometry import FingerGeometry
 from finger_core.kinematics import forward_kinematics
+from finger_ros.stamps import stamp_to_ns
 
 from .loop import CONTACT_FORCE
 from .scenario import Scenario
 from .timeseries import TimeSeries
-
-
-def _stamp(msg) -> int:
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
 def read_topics(bag_dir: str, topics: list[str]) -> dict[str, dict[int, object]]:
@@ -31,7 +28,7 @@ def read_topics(bag_dir: str, topics: list[str]) -> dict[str, dict[int, object]]
         conns = [c for c in reader.connections if c.topic in out]
         for conn, _t, raw in reader.messages(connections=conns):
             msg = store.deserialize_cdr(raw, conn.msgtype)
-            out[conn.topic][_stamp(msg)] = msg
+            out[conn.topic][stamp_to_ns(msg.header.stamp)] = msg
     return out
 
 

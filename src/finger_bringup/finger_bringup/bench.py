@@ -78,6 +78,7 @@ from std_msgs.msg import String  # noqa: E402
 
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES  # noqa: E402
 from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS, STATE_QOS  # noqa: E402
+from finger_ros.stamps import stamp_to_ns  # noqa: E402
 from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_READER_QOS,  # noqa: E402
                                    READY_TOPIC, Histogram, StopSignals, TakeLoop, TakeLoopGroup,
                                    tune_gc)
@@ -86,11 +87,6 @@ from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_READ
 ADAPTIVE_ENTRIES = tuple(f'{k}_{a}' for k in ('fd', 'e', 'offset') for a in 'xyz') + ('contact', 'active') + \
     tuple(f'{k}_{a}' for k in ('xf', 'dx', 'g', 'kp', 'kv', 'q') for a in 'xyz')
 _RING = 4096
-
-
-def _stamp_ns(msg) -> int:
-    s = msg.header.stamp
-    return s.sec * 1_000_000_000 + s.nanosec
 
 
 def _set_stamp(msg, ns: int) -> None:
@@ -121,7 +117,7 @@ class _Relay(Node):
         slot = len(self._inputs)
 
         def on_msg(msg):
-            ns = _stamp_ns(msg)
+            ns = stamp_to_ns(msg.header.stamp)
             if ns <= self._last:
                 return
             got = self._pending.setdefault(ns, set())
@@ -292,7 +288,7 @@ class SimRelay(Node):
         self._progress = time.monotonic()
 
     def _on_cmd(self, msg):
-        j = _stamp_ns(msg) // 1_000_000
+        j = stamp_to_ns(msg.header.stamp) // 1_000_000
         self.commands += 1
         self._cmd_pos = msg.position.tolist()
         if self.mode == 'realtime':

@@ -27,6 +27,8 @@ from __future__ import annotations
 import math
 import struct
 
+from .stamps import sec_nanosec_to_ns as _ns
+
 ENCAP_LE = b'\x00\x01\x00\x00'
 
 _U32 = struct.Struct('<I')
@@ -189,7 +191,7 @@ def stamp_ns(data: bytes) -> int | None:
     if data[1] != 1:
         return None
     sec, nsec = _STAMP.unpack_from(data, 4)
-    return sec * 1_000_000_000 + nsec
+    return _ns(sec, nsec)
 
 
 def read_header(data: bytes):
@@ -200,7 +202,7 @@ def read_header(data: bytes):
     if flen == 0:
         return None
     end = 12 + flen
-    return sec * 1_000_000_000 + nsec, data[16:15 + flen], end
+    return _ns(sec, nsec), data[16:15 + flen], end
 
 
 class StampedDoublesReader:
@@ -224,7 +226,7 @@ class StampedDoublesReader:
         for v in vals:
             if not _isfinite(v):
                 return None
-        return sec * 1_000_000_000 + nsec, data[16:15 + flen], vals
+        return _ns(sec, nsec), data[16:15 + flen], vals
 
 
 class JointStateReader:
@@ -282,7 +284,7 @@ class JointStateReader:
                         for x in vals:
                             if not _isfinite(x):
                                 return None
-                return sec * 1_000_000_000 + nsec, data[16:15 + flen], out[0], out[1], out[2]
+                return _ns(sec, nsec), data[16:15 + flen], out[0], out[1], out[2]
         return self._read_slow(data, sec, nsec, flen)
 
     def _read_slow(self, data: bytes, sec: int, nsec: int, flen: int):
@@ -325,7 +327,7 @@ class JointStateReader:
                 return None
             got.append(cnt)
         self._learn(flen, start, tuple(got))
-        return sec * 1_000_000_000 + nsec, data[16:15 + flen], out[0], out[1], out[2]
+        return _ns(sec, nsec), data[16:15 + flen], out[0], out[1], out[2]
 
     def _learn(self, flen: int, start: int, counts: tuple) -> None:
         """Compile the one-unpack layout of messages like the last one (see :meth:`read`)."""

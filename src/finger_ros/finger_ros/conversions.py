@@ -10,6 +10,7 @@ from sensor_msgs.msg import JointState
 
 from finger_core.errors import InputError
 from finger_core.validation import finite_array
+from finger_ros.stamps import stamp_to_ns
 
 
 _isfinite = math.isfinite
@@ -108,7 +109,6 @@ def raw_stamp_ns(data: bytes, msg_type) -> int:
     ns = stamp_ns(data)
     if ns is None:
         from rclpy.serialization import deserialize_message
-        from finger_ros.stamps import stamp_to_ns
         ns = stamp_to_ns(deserialize_message(data, msg_type).header.stamp)
     return ns
 

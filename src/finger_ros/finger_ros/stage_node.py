@@ -36,6 +36,7 @@ from std_msgs.msg import String
 from finger_core.errors import FingerError, InputError
 from finger_ros.conversions import raw_stamp_ns
 from finger_ros.qos import LATCHED_QOS, STATE_QOS
+from finger_ros.stamps import stamp_to_ns
 
 
 #: Transient-local topic on which each controller node announces (its node name, then the
@@ -355,8 +356,7 @@ class StageNode(Node):
                 store(_topic, raw_stamp_ns(data, msg_type), data, convert, first)
         else:
             def callback(msg, _topic=topic):
-                stamp = msg.header.stamp
-                store(_topic, stamp.sec * 1_000_000_000 + stamp.nanosec, msg, convert, first)
+                store(_topic, stamp_to_ns(msg.header.stamp), msg, convert, first)
 
         sub = self.create_subscription(msg_type, topic, callback, qos,
                                        callback_group=self._loop_group, raw=raw)
