@@ -8,9 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from .errors import ConfigError
+from .validation import check_fields, param
 
 #: Joint names, in the order of every joint-space array of the project (θ1..θ4).
 JOINT_NAMES: tuple[str, ...] = ('j1_abduction', 'j2_mcp', 'j3_pip', 'j4_dip')
@@ -24,17 +22,14 @@ BASE_FRAME = 'finger_base'
 class FingerGeometry:
     """D-H link lengths of Table 1 plus the distal length L4 (assumed), in metres."""
 
-    L0: float = 0.021
-    L1: float = 0.009
-    L2: float = 0.045
-    L3: float = 0.030
-    L4: float = 0.020  # not printed in the paper; see docs/model.md
+    L0: float = param(0.021, 'L0 (m), Table 1', positive=True)
+    L1: float = param(0.009, 'L1 (m), Table 1', positive=True)
+    L2: float = param(0.045, 'L2 (m), Table 1', positive=True)
+    L3: float = param(0.030, 'L3 (m), Table 1', positive=True)
+    L4: float = param(0.020, 'L4 (m), not printed in the paper; see docs/model.md', positive=True)
 
     def __post_init__(self):
-        for name in ('L0', 'L1', 'L2', 'L3', 'L4'):
-            v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0.0:
-                raise ConfigError(f'geometry.{name}', f'must be a finite length > 0 m, got {v!r}')
+        check_fields(self, 'geometry')
 
 
 @dataclass(frozen=True)
@@ -46,35 +41,27 @@ class CouplingParams:
     middle one, θ4 = -(π - ρ - β). See docs/model.md.
     """
 
-    rho: float = 1.52
-    rp: float = 0.004
-    Lg: float = 0.027
-    rt: float = 0.0062
-    L3: float = 0.030
-    branch: int = -1
+    rho: float = param(1.52, 'ρ (rad), Eq. 17', positive=True)
+    rp: float = param(0.004, 'rp (m), Eq. 17', positive=True)
+    Lg: float = param(0.027, 'Lg (m), Eq. 17', positive=True)
+    rt: float = param(0.0062, 'rt (m), Eq. 17', positive=True)
+    L3: float = param(0.030, 'L3 (m), Eq. 17', positive=True)
+    branch: int = param(-1, 'sign of θ4 (-1: flexes with θ3)', choices=(-1, 1))
 
     def __post_init__(self):
-        for name in ('rho', 'rp', 'Lg', 'rt', 'L3'):
-            v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0.0:
-                raise ConfigError(f'coupling.{name}', f'must be finite and > 0, got {v!r}')
-        if self.branch not in (-1, 1):
-            raise ConfigError('coupling.branch', f'must be -1 or +1, got {self.branch!r}')
+        check_fields(self, 'coupling')
 
 
 @dataclass(frozen=True)
 class TendonRadii:
     """Pulley radii r_ij of Eq. 3, metres: joint 1 (all tendons), joint 2, joint 3 (t3, t4)."""
 
-    r1: float = 0.0055
-    r2: float = 0.0052
-    r3: float = 0.0050
+    r1: float = param(0.0055, 'pulley radius (m) at joint 1, all tendons', positive=True)
+    r2: float = param(0.0052, 'pulley radius (m) at joint 2', positive=True)
+    r3: float = param(0.0050, 'pulley radius (m) at joint 3, tendons t3, t4', positive=True)
 
     def __post_init__(self):
-        for name in ('r1', 'r2', 'r3'):
-            v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0.0:
-                raise ConfigError(f'tendons.{name}', f'must be a finite radius > 0 m, got {v!r}')
+        check_fields(self, 'tendons')
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ A parameter's constraints live in its dataclass field's metadata, and only there
 * ``range``: ``(lo, hi)`` closed bounds for a number, or for every entry of a tuple of
   numbers; either end may be ``None`` (unbounded). ``math.inf`` as an end allows ±Inf.
 * ``positive``: the number (each entry) must be > 0 (besides ``range``).
-* ``choices``: the allowed strings.
+* ``choices``: the allowed values (strings, integers).
 * ``description``, ``read_only``: documentation and run-time mutability (ROS descriptor).
 
 The type comes from the field's default: a float field takes any finite real number (±Inf
@@ -108,7 +108,7 @@ def check_value(key: str, value: Any, default: Any, meta=None) -> Any:
             raise ConfigError(key, f'must be an integer, got {value!r}')
         value = int(value)
         _check_number(key, value, meta, default)
-        return value
+        return _choice(key, value, meta)
     if isinstance(default, float):
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
                                                                           np.floating)):
@@ -119,10 +119,7 @@ def check_value(key: str, value: Any, default: Any, meta=None) -> Any:
     if isinstance(default, str):
         if not isinstance(value, str):
             raise ConfigError(key, f'must be a string, got {value!r}')
-        choices = meta.get('choices')
-        if choices is not None and value not in choices:
-            raise ConfigError(key, f'must be one of {", ".join(map(repr, choices))}, got {value!r}')
-        return value
+        return _choice(key, value, meta)
     if isinstance(default, tuple):
         if not isinstance(value, _SEQUENCES) or (isinstance(value, np.ndarray) and value.ndim != 1):
             raise ConfigError(key, f'must be a list of {len(default) or "any number of"} values, '
@@ -140,9 +137,20 @@ def check_value(key: str, value: Any, default: Any, meta=None) -> Any:
     return value
 
 
+def _choice(key: str, value, meta):
+    choices = meta.get('choices')
+    if choices is not None and value not in choices:
+        raise ConfigError(key, f'must be one of {", ".join(map(repr, choices))}, got {value!r}')
+    return value
+
+
 def _entry(key: str, i: int, value, default, meta):
-    """Entry ``i`` of a tuple parameter, errors naming ``key[i]``."""
-    return check_value(f'{key}[{i}]', value, default, meta)
+    """Entry ``i`` of a tuple parameter; errors name the parameter (``key``, what ROS and the
+    YAML file know) and the entry in the reason."""
+    try:
+        return check_value(key, value, default, meta)
+    except ConfigError as exc:
+        raise ConfigError(key, f'entry {i} {exc.reason}') from None
 
 
 def check_fields(obj, prefix: str = '') -> None:

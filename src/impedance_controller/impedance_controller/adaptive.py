@@ -41,8 +41,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .common import ForceController, check_common, require
-from .impedance import ImpedanceFilter, check_impedance_fields
+from finger_core.validation import param
+
+from .common import (CONTACT_OFF, CONTACT_ON, DIAGONAL_KEYS, FORCE_SIGN, GATE, LENGTH_UNIT,
+                     NONNEGATIVE, REST_SPEED, ForceController, check_params)
+from .impedance import BD, DISCRETIZATION, KD, MD, ImpedanceFilter
 
 ADAPTIVE_GAINS = ('alpha1', 'beta1', 'lambda1', 'sigma1', 'sigma2', 'sigma3', 'omega_p', 'omega_v')
 
@@ -66,43 +69,35 @@ class AdaptiveParams:
     over-corrects once kv approaches the time constant of the finger's position loop.
     """
 
-    Md: tuple = (200.0, 200.0, 200.0)
-    Bd: tuple = (3000.0, 3000.0, 3000.0)
-    Kd: tuple = (100.0, 100.0, 100.0)
-    alpha1: float = 0.1
-    beta1: float = 0.1
-    lambda1: float = 0.1
-    sigma1: float = 0.09
-    sigma2: float = 0.001
-    sigma3: float = 0.09
-    omega_p: float = 0.27
-    omega_v: float = 0.25
-    g0: float = 0.0
-    kp0: float = 0.0
-    kv0: float = 0.0
-    length_unit: str = 'mm'
-    force_sign: int = -1
-    discretization: str = 'zoh'
-    gate: str = 'contact'
-    contact_on: float = 0.2
-    contact_off: float = 0.1
-    rest_speed: float = 0.001
-    project: bool = True
-    kp_max: float = math.inf
-    kv_max: float = 0.002
+    Md: tuple = param((200.0, 200.0, 200.0), **MD)
+    Bd: tuple = param((3000.0, 3000.0, 3000.0), **BD)
+    Kd: tuple = param((100.0, 100.0, 100.0), **KD)
+    alpha1: float = param(0.1, 'α1 (u/(N s)), Eq. 11', **NONNEGATIVE)
+    beta1: float = param(0.1, 'β1 (u/(N^2 s)), Eq. 11', **NONNEGATIVE)
+    lambda1: float = param(0.1, 'λ1 (1/(N u)), Eq. 11', **NONNEGATIVE)
+    sigma1: float = param(0.09, 'σ1 (1/s) leak, Eq. 11', **NONNEGATIVE)
+    sigma2: float = param(0.001, 'σ2 (1/s) leak, Eq. 11', **NONNEGATIVE)
+    sigma3: float = param(0.09, 'σ3 (1/s) leak, Eq. 11', **NONNEGATIVE)
+    omega_p: float = param(0.27, 'ωp (1) of q = ωp e - ωv dx/dt', **NONNEGATIVE)
+    omega_v: float = param(0.25, 'ωv (N s/u) of q = ωp e - ωv dx/dt', **NONNEGATIVE)
+    g0: float = param(0.0, 'initial g (u)')
+    kp0: float = param(0.0, 'initial kp (u/N)')
+    kv0: float = param(0.0, 'initial kv (s)')
+    length_unit: str = param('mm', **LENGTH_UNIT)
+    force_sign: int = param(-1, **FORCE_SIGN)
+    discretization: str = param('zoh', **DISCRETIZATION)
+    gate: str = param('contact', **GATE)
+    contact_on: float = param(0.2, **CONTACT_ON)
+    contact_off: float = param(0.1, **CONTACT_OFF)
+    rest_speed: float = param(0.001, **REST_SPEED)
+    project: bool = param(True, 'keep kp in [0, kp_max] and kv in [0, kv_max] (projection)')
+    kp_max: float = param(math.inf, 'projection bound of kp (u/N); .inf: unbounded',
+                          positive=True, range=(0.0, math.inf))
+    kv_max: float = param(0.002, 'projection bound of kv (s); .inf: unbounded',
+                          positive=True, range=(0.0, math.inf))
 
     def __post_init__(self):
-        check_impedance_fields(self)
-        check_common(self)
-        for k in ADAPTIVE_GAINS:
-            v = getattr(self, k)
-            require(math.isfinite(v) and v >= 0.0, k, 'must be finite and >= 0', v)
-        for k in ('g0', 'kp0', 'kv0'):
-            v = getattr(self, k)
-            require(math.isfinite(v), k, 'must be finite', v)
-        for k in ('kp_max', 'kv_max'):
-            v = getattr(self, k)
-            require(v > 0.0, k, 'must be > 0 (math.inf: unbounded)', v)
+        check_params(self, DIAGONAL_KEYS)
 
 
 def _leak(sigma: float, dt: float):

@@ -27,9 +27,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .common import ForceController, check_common, require
-from .impedance import (ClassicalImpedanceController, ImpedanceFilter, ImpedanceParams,
-                        check_impedance_fields)
+from finger_core.validation import param
+
+from .common import (CONTACT_OFF, CONTACT_ON, DIAGONAL_KEYS, FORCE_SIGN, GATE, LENGTH_UNIT,
+                     NONNEGATIVE, REST_SPEED, ForceController, check_params)
+from .impedance import (BD, DISCRETIZATION, MD, ClassicalImpedanceController, ImpedanceFilter,
+                        ImpedanceParams)
 
 __all__ = ['ClassicalImpedanceController', 'ImpedanceParams', 'JungParams',
            'JungAdaptiveImpedanceController', 'SerajiParams', 'SerajiAdaptiveAdmittanceController']
@@ -49,23 +52,21 @@ class JungParams:
     frozen and the offset held.
     """
 
-    Md: tuple = (0.002, 0.002, 0.002)
-    Bd: tuple = (1.0, 1.0, 1.0)
-    Kd: tuple = (0.0, 0.0, 0.0)
-    eta: float = 0.0025
-    length_unit: str = 'mm'
-    force_sign: int = -1
-    discretization: str = 'zoh'
-    gate: str = 'contact'
-    contact_on: float = 0.2
-    contact_off: float = 0.1
-    rest_speed: float = 0.001
+    Md: tuple = param((0.002, 0.002, 0.002), **MD)
+    Bd: tuple = param((1.0, 1.0, 1.0), **BD)
+    Kd: tuple = param((0.0, 0.0, 0.0), 'desired stiffness k (N/u) per axis, >= 0 (Jung: 0 '
+                      'along force-tracked axes)', **NONNEGATIVE)
+    eta: float = param(0.0025, 'update rate η per sample (1)', **NONNEGATIVE)
+    length_unit: str = param('mm', **LENGTH_UNIT)
+    force_sign: int = param(-1, **FORCE_SIGN)
+    discretization: str = param('zoh', **DISCRETIZATION)
+    gate: str = param('contact', **GATE)
+    contact_on: float = param(0.2, **CONTACT_ON)
+    contact_off: float = param(0.1, **CONTACT_OFF)
+    rest_speed: float = param(0.001, **REST_SPEED)
 
     def __post_init__(self):
-        check_impedance_fields(self, allow_zero_stiffness=True)
-        check_common(self)
-        require(math.isfinite(self.eta) and self.eta >= 0.0, 'eta', 'must be finite and >= 0',
-                self.eta)
+        check_params(self, DIAGONAL_KEYS)
 
 
 class JungAdaptiveImpedanceController(ForceController):
@@ -123,34 +124,27 @@ class SerajiParams:
     paper's numbers (α1 = β1 = 0.1, ωp = 0.27, wd = ωv/ke with ke = 10 N/mm) without σ.
     """
 
-    delta1: float = 0.1
-    alpha1: float = 0.1
-    gamma1: float = 0.1
-    delta2: float = 0.0
-    alpha2: float = 0.0
-    gamma2: float = 0.0
-    w_p: float = 0.27
-    w_d: float = 0.025
-    d0: float = 0.0
-    kp0: float = 0.0
-    kd0: float = 0.0
-    tau_d: float = 0.005
-    length_unit: str = 'mm'
-    force_sign: int = -1
-    gate: str = 'contact'
-    contact_on: float = 0.2
-    contact_off: float = 0.1
-    rest_speed: float = 0.001
+    delta1: float = param(0.1, 'δ1 (u/(N s))', **NONNEGATIVE)
+    alpha1: float = param(0.1, 'α1 (u/(N^2 s))', **NONNEGATIVE)
+    gamma1: float = param(0.1, 'γ1 (u s/N^2 per s)', **NONNEGATIVE)
+    delta2: float = param(0.0, 'δ2 (u/N)', **NONNEGATIVE)
+    alpha2: float = param(0.0, 'α2 (u/N^2)', **NONNEGATIVE)
+    gamma2: float = param(0.0, 'γ2 (u s/N^2)', **NONNEGATIVE)
+    w_p: float = param(0.27, 'weight wp (1) of q = wp e + wd de/dt', **NONNEGATIVE)
+    w_d: float = param(0.025, 'weight wd (s) of q = wp e + wd de/dt', **NONNEGATIVE)
+    d0: float = param(0.0, 'initial d (u)')
+    kp0: float = param(0.0, 'initial kp (u/N)')
+    kd0: float = param(0.0, 'initial kd (u s/N)')
+    tau_d: float = param(0.005, 'time constant (s) of the de/dt filter', positive=True)
+    length_unit: str = param('mm', **LENGTH_UNIT)
+    force_sign: int = param(-1, **FORCE_SIGN)
+    gate: str = param('contact', **GATE)
+    contact_on: float = param(0.2, **CONTACT_ON)
+    contact_off: float = param(0.1, **CONTACT_OFF)
+    rest_speed: float = param(0.001, **REST_SPEED)
 
     def __post_init__(self):
-        check_common(self)
-        for k in ('delta1', 'alpha1', 'gamma1', 'delta2', 'alpha2', 'gamma2', 'w_p', 'w_d'):
-            v = getattr(self, k)
-            require(math.isfinite(v) and v >= 0.0, k, 'must be finite and >= 0', v)
-        for k in ('d0', 'kp0', 'kd0'):
-            require(math.isfinite(getattr(self, k)), k, 'must be finite', getattr(self, k))
-        require(math.isfinite(self.tau_d) and self.tau_d > 0.0, 'tau_d', 'must be > 0 s',
-                self.tau_d)
+        check_params(self)
 
 
 class SerajiAdaptiveAdmittanceController(ForceController):

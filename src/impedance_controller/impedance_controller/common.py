@@ -22,7 +22,7 @@ from typing import Mapping
 import numpy as np
 from finger_core.config import dataclass_from_dict
 from finger_core.errors import ConfigError, InputError
-from finger_core.validation import finite_floats
+from finger_core.validation import check_fields, finite_floats
 
 #: metres per controller length unit
 LENGTH_UNITS = {'mm': 1e-3, 'm': 1.0}
@@ -74,17 +74,30 @@ def require(cond: bool, key: str, reason: str, value) -> None:
         raise ConfigError(key, f'{reason}, got {value!r}')
 
 
-def check_common(p) -> None:
-    """Validate the fields every force-law params dataclass shares (units, sign, gate)."""
-    require(p.length_unit in LENGTH_UNITS, 'length_unit', f'must be one of {sorted(LENGTH_UNITS)}',
-            p.length_unit)
-    require(p.force_sign in (-1, 1), 'force_sign', 'must be -1 (reaction, Fe on the fingertip) '
-            'or +1 (force applied by the fingertip)', p.force_sign)
+#: field constraints (``finger_core.validation.param``) of the fields the laws share
+LENGTH_UNIT = {'description': "controller length unit u: 'mm' (the paper's) or 'm'",
+               'choices': tuple(LENGTH_UNITS)}
+FORCE_SIGN = {'description': '-1: Fd, Fe are forces on the fingertip (reaction); +1: applied by it',
+              'choices': (-1, 1)}
+GATE = {'description': "adaptation gate: 'contact' (hysteresis on |Fe|, or at rest) or 'none'",
+        'choices': GATE_MODES}
+CONTACT_ON = {'description': '|Fe| (N) above which the gate is in contact', 'range': (0.0, None)}
+CONTACT_OFF = {'description': '|Fe| (N) below which the gate is out of contact (<= contact_on)',
+               'range': (0.0, None)}
+REST_SPEED = {'description': '|dXd/dt| (m/s) at or below which the desired motion is at rest '
+                             '(0: off)', 'range': (0.0, None)}
+#: a finite gain >= 0
+NONNEGATIVE = {'range': (0.0, None)}
+
+
+def check_params(p, diagonal: tuple = ()) -> None:
+    """``__post_init__`` of a force-law params dataclass: the ``diagonal`` fields given as a
+    scalar are expanded to 3 axes, then every field is checked against its metadata
+    (``finger_core.validation.check_fields``) and the cross-field rules are applied."""
+    for key in diagonal:
+        object.__setattr__(p, key, diag3(getattr(p, key), key))
+    check_fields(p)
     if hasattr(p, 'gate'):
-        require(p.gate in GATE_MODES, 'gate', f'must be one of {list(GATE_MODES)}', p.gate)
-        for k in ('contact_on', 'contact_off', 'rest_speed'):
-            v = getattr(p, k)
-            require(math.isfinite(v) and v >= 0.0, k, 'must be finite and >= 0', v)
         require(p.contact_off <= p.contact_on, 'contact_off', f'must be <= contact_on '
                 f'({p.contact_on} N)', p.contact_off)
 

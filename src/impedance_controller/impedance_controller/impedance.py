@@ -25,10 +25,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .common import ForceController, check_common, diag3, require
+from finger_core.validation import param
+
+from .common import DIAGONAL_KEYS, FORCE_SIGN, LENGTH_UNIT, ForceController, check_params
 
 #: discretization -> the ``scipy.signal.cont2discrete`` method it equals
 DISCRETIZATIONS = {'zoh': 'zoh', 'tustin': 'bilinear'}
+#: field constraints (``finger_core.validation.param``) of the impedance fields (Eqs. 7-8)
+MD = {'description': 'desired inertia Md (N s^2/u) per axis', 'positive': True}
+BD = {'description': 'desired damping Bd (N s/u) per axis', 'positive': True}
+KD = {'description': 'desired stiffness Kd (N/u) per axis', 'positive': True}
+DISCRETIZATION = {'description': "discretization of Eq. 8: 'zoh' (exact) or 'tustin'",
+                  'choices': tuple(DISCRETIZATIONS)}
 
 
 def _phi1(z: float, dt: float) -> float:
@@ -192,29 +200,15 @@ class ImpedanceParams:
     are forces applied by the fingertip. ``discretization``: 'zoh' (exact) or 'tustin'.
     """
 
-    Md: tuple = (200.0, 200.0, 200.0)
-    Bd: tuple = (3000.0, 3000.0, 3000.0)
-    Kd: tuple = (100.0, 100.0, 100.0)
-    length_unit: str = 'mm'
-    force_sign: int = -1
-    discretization: str = 'zoh'
+    Md: tuple = param((200.0, 200.0, 200.0), **MD)
+    Bd: tuple = param((3000.0, 3000.0, 3000.0), **BD)
+    Kd: tuple = param((100.0, 100.0, 100.0), **KD)
+    length_unit: str = param('mm', **LENGTH_UNIT)
+    force_sign: int = param(-1, **FORCE_SIGN)
+    discretization: str = param('zoh', **DISCRETIZATION)
 
     def __post_init__(self):
-        check_impedance_fields(self)
-        check_common(self)
-
-
-def check_impedance_fields(p, allow_zero_stiffness: bool = False) -> None:
-    """Coerce Md, Bd, Kd of ``p`` to 3-tuples and check them (ConfigError naming the key)."""
-    for key in ('Md', 'Bd', 'Kd'):
-        vals = diag3(getattr(p, key), key)
-        object.__setattr__(p, key, vals)
-        zero_ok = allow_zero_stiffness and key == 'Kd'
-        for v in vals:
-            require(np.isfinite(v) and (v >= 0.0 if zero_ok else v > 0.0), key,
-                    'must be finite and ' + ('>= 0' if zero_ok else '> 0'), vals)
-    require(p.discretization in DISCRETIZATIONS, 'discretization',
-            f'must be one of {sorted(DISCRETIZATIONS)}', p.discretization)
+        check_params(self, DIAGONAL_KEYS)
 
 
 class ClassicalImpedanceController(ForceController):

@@ -16,6 +16,7 @@ from finger_core.errors import ConfigError, InputError
 from finger_core.geometry import CouplingParams, FingerGeometry
 from finger_core.kinematics import forward_kinematics_rate
 from finger_core.profile import min_jerk
+from finger_core.validation import check_fields, param
 
 from .common import require
 
@@ -29,31 +30,22 @@ class TrajectoryParams:
     (the motion starts then; θd = theta0 before).
     """
 
-    theta0: tuple = (0.0, 0.0, 0.0)
-    theta_final: tuple = (0.0, -0.17, -1.25)
-    duration: float = 0.5
-    t_start: float = 0.0
+    theta0: tuple = param((0.0, 0.0, 0.0), 'start (θ1, θ2, θ3) rad, θ3 <= 0; θ4 is coupled '
+                          '(Eq. 17)')
+    theta_final: tuple = param((0.0, -0.17, -1.25), 'end (θ1, θ2, θ3) rad, θ3 <= 0; θ4 is '
+                               'coupled (Eq. 17)')
+    duration: float = param(0.5, 'duration (s) of the motion', positive=True)
+    t_start: float = param(0.0, 'start time (s) of the motion', range=(0.0, None))
 
     def __post_init__(self):
+        check_fields(self)
         for key in ('theta0', 'theta_final'):
-            v = getattr(self, key)
-            try:
-                t = tuple(float(a) for a in v)
-            except (TypeError, ValueError):
-                raise ConfigError(key, f'must be 3 joint angles (θ1, θ2, θ3) rad, got {v!r}') from None
-            require(len(t) == 3, key, 'must be 3 joint angles (θ1, θ2, θ3) rad; θ4 is coupled '
-                    'by Eq. 17', v)
-            require(all(math.isfinite(a) for a in t), key, 'must be finite', v)
-            require(t[2] <= 0.0, key, 'θ3 must be <= 0 rad (flexion branch of Eq. 17)', v)
+            t = getattr(self, key)
+            require(t[2] <= 0.0, key, 'θ3 must be <= 0 rad (flexion branch of Eq. 17)', t)
             try:
                 theta4_from_theta3(t[2])
             except ValueError as exc:
                 raise ConfigError(key, str(exc)) from None
-            object.__setattr__(self, key, t)
-        require(math.isfinite(self.duration) and self.duration > 0.0, 'duration',
-                'must be finite and > 0 s', self.duration)
-        require(math.isfinite(self.t_start) and self.t_start >= 0.0, 't_start',
-                'must be finite and >= 0 s', self.t_start)
 
 
 class MinJerkTrajectory:
