@@ -81,3 +81,43 @@ def test_runtime_change_validated_and_applied(ctx):
         assert r.successful and params.value.gains.kp == 2.5 and seen[-1].gains.kp == 2.5
     finally:
         node.destroy_node()
+
+
+@dataclass(frozen=True)
+class Constrained:
+    mode: str = field(default='a', metadata={'choices': ('a', 'b')})
+    rate: float = field(default=0.5, metadata={'positive': True, 'range': (0.0, 2.0)})
+    count: int = field(default=2, metadata={'range': (1, 5)})
+    axes: tuple = field(default=(1.0, 2.0, 3.0), metadata={'range': (0.0, None)})
+
+
+def test_descriptors_are_built_from_the_field_metadata(ctx):
+    node = rclpy.create_node('c', context=ctx)
+    try:
+        DataclassParameters(node, Constrained)
+        assert "one of 'a', 'b'" in node.describe_parameter('mode').additional_constraints
+        rate = node.describe_parameter('rate')
+        assert (rate.floating_point_range[0].from_value, rate.floating_point_range[0].to_value) == (0.0, 2.0)
+        assert '> 0' in rate.additional_constraints
+        count = node.describe_parameter('count').integer_range[0]
+        assert (count.from_value, count.to_value) == (1, 5)
+        axes = node.describe_parameter('axes')
+        assert not axes.floating_point_range and axes.additional_constraints == '3 values; each entry >= 0.0'
+    finally:
+        node.destroy_node()
+
+
+def test_array_parameters_accept_array_array_of_the_right_length(ctx):
+    import array
+    node, params = make(ctx)
+    try:
+        r = node.set_parameters([Parameter('gains.axes', Parameter.Type.DOUBLE_ARRAY,
+                                           array.array('d', [4.0, 5.0, 6.0]))])[0]
+        assert r.successful, r.reason
+        assert params.value.gains.axes == (4.0, 5.0, 6.0)
+        r = node.set_parameters([Parameter('gains.axes', Parameter.Type.DOUBLE_ARRAY,
+                                           array.array('d', [4.0]))])[0]
+        assert not r.successful and 'gains.axes' in r.reason and '3 values' in r.reason
+        assert params.value.gains.axes == (4.0, 5.0, 6.0)
+    finally:
+        node.destroy_node()
