@@ -77,7 +77,8 @@ def unflatten(values: dict[str, Any]) -> dict:
 class DataclassParameters:
     """Declares the parameters of a dataclass on a node and keeps a validated instance.
 
-    ``on_change(new_instance)`` is called after a successful run-time change.
+    ``on_change(new_instance)`` is called after a successful run-time change; if it raises
+    ConfigError the change is refused with that reason and the old value kept.
     """
 
     def __init__(self, node: Node, cls, prefix: str = '', source: str | None = None,
@@ -123,7 +124,11 @@ class DataclassParameters:
             new = self._build(values)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=f'{exc.key}: {exc.reason}')
-        self.value = new
+        old, self.value = self.value, new
         if self._on_change is not None:
-            self._on_change(new)
+            try:
+                self._on_change(new)
+            except ConfigError as exc:  # the node cannot apply it (e.g. read-only while running)
+                self.value = old
+                return SetParametersResult(successful=False, reason=f'{exc.key}: {exc.reason}')
         return SetParametersResult(successful=True)

@@ -3,8 +3,14 @@
 Publishes (every message stamped with the sim time of its step, ``k * control_dt``):
 ``/clock``, ``/joint_states``, ``/fingertip_wrench`` (environment on fingertip, frame
 ``finger_base``), ``/tendon_states`` (spool position, tension), ``/environment_pose``,
-``/diagnostics`` (tendon slack/over-tension, run status) and, in realtime mode,
-``~/missed_periods``. Subscribes ``/tendon_commands``.
+``/diagnostics`` (tendon slack/over-tension, refused commands, foreign publishers, watchdog,
+run status) and, in realtime mode, ``~/missed_periods``. Subscribes ``/tendon_commands``.
+
+This module only translates messages and parameters; the parts it calls are:
+``finger_core.lockstep`` (which command applies over step k -> k+1), ``command_gate`` (which
+command stamps are accepted), ``pacing`` (realtime deadlines), ``publisher_watch`` (foreign
+publishers), ``readiness`` (when the graph is up), ``diagnostics`` (every /diagnostics
+message), ``watchdog`` and ``simulator``.
 
 Modes (parameter ``mode``):
 
@@ -13,22 +19,34 @@ Modes (parameter ``mode``):
   is deterministic and equals the embedded runner with the same delay.
 * ``realtime``: a loop paced by absolute wall-clock deadlines applies the newest command,
   steps, publishes, and counts missed periods. The wall-clock period is
-  ``control_dt / real_time_factor`` (default factor 1.0: 1 kHz; 0.25: one step every 4 ms of
-  wall time, for a machine that cannot sustain 1 kHz); sim time (stamps, ``/clock``, the
-  command watchdog's timeout) advances by ``control_dt`` per step whatever the factor.
+  ``control_dt / real_time_factor``; sim time (stamps, ``/clock``, the command watchdog's
+  timeout) advances by ``control_dt`` per step whatever the factor.
+
+The command boundary (issue 14, ``command_gate``): a command whose stamp the loop cannot have
+produced (ahead of the simulation; in realtime also older than ``command_window``) is refused,
+counted, warned about on /diagnostics and in the loop stats, and the node says at exit that
+the run had refusals. A publisher that appears on ``/tendon_commands`` (other than a restarted
+``command_publisher``) or on a topic this node publishes is an ERROR on /diagnostics and, with
+``foreign_publishers: stop`` (default), ends the run with exit status 4 naming the topic and
+the node. Exit statuses: 0 finished or stopped, 1 graph not up, 3 physics diverged, 4 foreign
+publisher.
 
 Both modes run in one thread without an executor on the hot path: commands are taken from
-``/tendon_commands`` by a ``finger_ros.stage_node.TakeLoop`` (one reused wait set,
-``take_message`` until the queue is empty after every wake-up); the executor serves the
-node's parameter services and ``/loop_ready`` a few times a second.
+``/tendon_commands`` by a ``finger_ros.stage_node.TakeLoop``; the executor serves the node's
+parameter services and ``/loop_ready`` a few times a second.
 
-Instrumentation (cheap: a clock read and a histogram increment per step; fixed memory):
+Run-time parameters: the physics ones go to ``FingerSimulator.reconfigure`` (which refuses
+those it cannot change while running, with the reason); of the node's own, ``watchdog.*``,
+``stall_timeout``, ``duration``, ``command_window``, ``command_publisher``,
+``foreign_publishers`` and ``shutdown_timeout`` apply at once and the others (``_READ_ONLY``)
+are refused.
+
+Instrumentation (a clock read and a histogram increment per step; fixed memory):
 ``loop_latency`` is, per command, the wall time from publishing the state of its stamp to
-the command's arrival (lockstep) or to the start of the period that applies it (realtime:
-state stamp to the command being applied). Realtime also records each period's start
-lateness against its deadline and the interval between consecutive period starts. The
-summary (counts, p50/p99/max in ms) is logged as one ``loop stats: {json}`` line and
-published on ``/diagnostics`` when the node finishes, and every few seconds while running.
+the command's arrival (lockstep) or to the start of the period that applies it (realtime).
+The summary is logged as one ``loop stats: {json}`` line and published on ``/diagnostics``
+when the node finishes (and at shutdown, before waiting for acknowledgements), and every few
+seconds while running.
 """
 from __future__ import annotations
 
@@ -36,44 +54,45 @@ import json
 import time
 
 import numpy as np
-import rclpy
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, String, UInt64
+from std_msgs.msg import Bool, UInt64
 
 from finger_core.errors import FingerError, InputError
-from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
-from finger_ros.cdr import JointStateWriter, StampedDoublesWriter, self_check
-from finger_ros.conversions import joint_state_converter, raw_publish, raw_stamp_ns
+from finger_core.geometry import TENDON_NAMES
+from finger_core.lockstep import LockstepQueue
+from finger_ros.conversions import joint_state_converter, raw_stamp_ns
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
-from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS, STATE_QOS
-from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_SETTLE, READY_TOPIC,
-                                   READY_READER_QOS, Histogram, StopSignals, TakeLoop,
-                                   TakeLoopGroup, endpoints_complete, parse_announcement, tune_gc)
+from finger_ros.qos import COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS
+from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, Histogram, StopSignals,
+                                   TakeLoop, TakeLoopGroup, tune_gc)
 
+from . import diagnostics as diag
+from .command_gate import ACCEPT, DUPLICATE, CommandGate
+from .live_params import apply_sim_change, check_node_change
 from .node_params import SimNodeParams
-from .watchdog import CommandWatchdog
+from .pacing import RealtimePacer
+from .publisher_watch import PublisherWatch
+from .readiness import LoopReadiness
 from .sim_config import SimConfig
 from .simulator import FingerSimulator
+from .state_publisher import StatePublisher
+from .watchdog import CommandWatchdog
 
-
-#: Seconds the start condition must hold before lockstep starts (see ``_graph_ready``).
-_GRAPH_SETTLE = 0.5
-#: Longest wait (s) for peers' matches the ROS graph promises (a dead process's endpoints can
-#: stay in the graph until its lease expires: then start anyway, with a warning).
-_PEERS_SETTLE = 10.0
 #: Ring of state publication times (a power of two, >> any number of steps in flight).
 _RING = 4096
 #: Period of the running summary on /diagnostics (s).
 _STATS_PERIOD = 5.0
-
+#: Wall seconds without an accepted command after which a new endpoint of the command
+#: publisher is taken for a restarted controller (publisher_watch).
+_QUIET = 0.5
+#: Exit status of a run stopped for a foreign publisher.
+EXIT_FOREIGN = 4
 
 class HandSimNode(Node):
     def __init__(self, **kwargs):
@@ -81,17 +100,20 @@ class HandSimNode(Node):
         self._node_params = DataclassParameters(self, SimNodeParams, on_change=self._on_node_params)
         self._sim_params = DataclassParameters(self, SimConfig, on_change=self._on_sim_params)
         p: SimNodeParams = self._node_params.value
+        self._p = p                 # the node parameters in effect
         self._mode = p.mode
         self._delay = p.lockstep_delay
-        self.sim = FingerSimulator(self._sim_params.value)
+        self._sim_cfg: SimConfig = self._sim_params.value   # the physics parameters in effect
+        self.sim = FingerSimulator(self._sim_cfg)
         self._dt_ns = int(round(self._sim_params.value.physics.control_dt * 1e9))
         self._rtf = float(p.real_time_factor)   # realtime: fixed at start
         self._period_ns = max(1, int(round(self._dt_ns / self._rtf)))
-        self._end_step = int(round(p.duration * 1e9 / self._dt_ns)) if p.duration > 0 else None
-        self._hold = np.asarray(self.sim.initial_spool_command(), dtype=float)
-        self._last_good = self._hold.copy()
-        self._pending: dict[int, np.ndarray] = {}
-        self._latest_cmd = self._hold.copy()
+        self._end_step = self._end_of(p)
+        hold = np.asarray(self.sim.initial_spool_command(), dtype=float)
+        self._queue = LockstepQueue(self._delay, hold)
+        self._gate = CommandGate(self._mode, self._dt_ns, CommandGate.window_steps(p.command_window, self._dt_ns),
+                                 self._queue if self._mode == 'lockstep' else None)
+        self._last_good = hold.copy()
         self._fresh_cmd = None      # realtime: newest command since the last period, or None
         self._watchdog = CommandWatchdog(p.watchdog)
         self._latest_stamp = -1     # step of the newest command (realtime)
@@ -99,25 +121,20 @@ class HandSimNode(Node):
         self.done = False
         self.exit_code = 0
         self.published = 0
-        self.missed_periods = 0
-        self.periods = 0
         self.superseded = 0         # realtime: commands replaced before any period applied them
         self.commands = 0
         self._pub_ns = [0] * _RING  # monotonic ns at which the state of step k was published
         self._latency = Histogram()
-        self._lateness = Histogram()
-        self._interval = Histogram()
+        self._pacer = RealtimePacer(self._period_ns)
         self._t_first = self._t_last = None
+        self._t_accept = time.monotonic()
         self._loop = None
         self._stop = StopSignals()
-        self._matched_since = None
         self._first_answered = self._delay <= 1
+        self._said_exit = False
 
-        self._pub_clock = self.create_publisher(Clock, '/clock', CLOCK_QOS)
-        self._pub_joints = self.create_publisher(JointState, '/joint_states', STATE_QOS)
-        self._pub_wrench = self.create_publisher(WrenchStamped, '/fingertip_wrench', STATE_QOS)
-        self._pub_tendons = self.create_publisher(JointState, '/tendon_states', STATE_QOS)
-        self._pub_env = self.create_publisher(PoseStamped, '/environment_pose', STATE_QOS)
+        self._states = StatePublisher(self)
+        self._state_pubs = self._states.publishers
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
         self._pub_missed = self.create_publisher(UInt64, '~/missed_periods', DIAGNOSTICS_QOS)
         # True while the command watchdog holds the spools (latched: a restarted controller
@@ -129,54 +146,63 @@ class HandSimNode(Node):
         self._sub_cmd = self.create_subscription(JointState, '/tendon_commands', self._on_command,
                                                  COMMAND_QOS, callback_group=TakeLoopGroup(),
                                                  raw=True)
-        self._ready_nodes: set[str] = set()
-        self._announced: dict[str, dict[str, int]] = {}
-        self.create_subscription(String, READY_TOPIC, self._on_ready, READY_READER_QOS)
-        # the state messages are packed as serialized messages (finger_ros.cdr: the bytes
-        # rclpy would publish for the same fields, checked by self_check) and published raw
-        self_check()
-        n_j, n_t = len(JOINT_NAMES), len(TENDON_NAMES)
-        self._pack_joints = JointStateWriter(BASE_FRAME, JOINT_NAMES, (n_j, n_j, n_j)).pack
-        self._pack_wrench = StampedDoublesWriter(BASE_FRAME, 6).pack
-        self._pack_clock = StampedDoublesWriter(None, 0).pack
-        self._pack_tendons = JointStateWriter('', TENDON_NAMES, (n_t, 0, n_t)).pack
-        self._pack_env = StampedDoublesWriter(BASE_FRAME, 7).pack
-        self._raw_joints, self._raw_wrench, self._raw_clock, self._raw_tendons, self._raw_env = (
-            raw_publish(p) for p in (self._pub_joints, self._pub_wrench, self._pub_clock,
-                                     self._pub_tendons, self._pub_env))
-        self._read_cmd = joint_state_converter(TENDON_NAMES, fields=('position',))
+        self._readiness = LoopReadiness(self, self._state_pubs, self._sub_cmd)
+        self._k_published = 0
+        self._watch = PublisherWatch(self, self._states.topics, '/tendon_commands', p.command_publisher)
         # the stamp of the latest state (the diagnostics are stamped with it)
         self._stamp = Time()
-        self._warn_t = 0.0
+        self._diag = diag.Diagnostics(self._pub_diag, lambda: self._stamp)
+        self._throttle: dict[str, float] = {}
+        self._read_cmd = joint_state_converter(TENDON_NAMES, fields=('position',))
         self._last_progress = time.monotonic()
-        self._started = False
         self.get_logger().info(
             f'mode={self._mode} lockstep_delay={self._delay} control_dt={self._dt_ns} ns '
             f'duration={p.duration} s' + (f' real_time_factor={self._rtf} (wall period '
                                           f'{self._period_ns} ns)' if self._mode == 'realtime' else ''))
 
     # ---------------------------------------------------------------- parameters
+    def _end_of(self, p: SimNodeParams):
+        return int(round(p.duration * 1e9 / self._dt_ns)) if p.duration > 0 else None
+
     def _on_node_params(self, new: SimNodeParams):
-        # mode, delay and real_time_factor are fixed at start; the timeouts may change while running
-        self._node_params.value = new
+        """Apply the live node parameters (``live_params``; ConfigError refuses the change)."""
+        check_node_change(self._p, new)
+        self._p = new
+        self._watchdog.params = new.watchdog
+        self._gate.window = CommandGate.window_steps(new.command_window, self._dt_ns)
+        self._watch.command_publisher = new.command_publisher
+        self._end_step = self._end_of(new)
 
     def _on_sim_params(self, new: SimConfig):
-        self.get_logger().warn('physics parameters take effect at the next start of the node')
+        """Physics changes go to ``FingerSimulator.reconfigure`` (``live_params``)."""
+        keys = apply_sim_change(self.sim, self._sim_cfg, new)
+        if keys:
+            self._sim_cfg = new
+            self.get_logger().info(f'applied at step {self.sim.state().k}: {", ".join(keys)}')
 
     # ---------------------------------------------------------------- commands
-    def _warn(self, text: str):
+    def _throttled(self, key: str, period: float = 1.0) -> bool:
         now = time.monotonic()
-        if now - self._warn_t > 1.0:
-            self._warn_t = now
+        if now - self._throttle.get(key, -1e9) < period:
+            return False
+        self._throttle[key] = now
+        return True
+
+    def _warn(self, text: str, key: str = 'warn'):
+        if self._throttled(key):
             self.get_logger().warn(text)
 
     def _on_command(self, data: bytes):
         ns = raw_stamp_ns(data, JointState)
-        j, rem = divmod(ns, self._dt_ns)
         self.commands += 1
+        k = self.sim.state().k
+        what, j = self._gate.verdict(ns, k)
+        if what != ACCEPT:
+            if what != DUPLICATE:
+                self._refused(what, ns, k)
+            return
+        self._t_accept = time.monotonic()
         try:
-            if rem:
-                raise InputError(f'/tendon_commands: stamp {ns} ns is not on the control grid')
             cmd = self._read_cmd(data, '/tendon_commands')[0]
             self._last_good = cmd
         except InputError as exc:
@@ -186,54 +212,39 @@ class HandSimNode(Node):
             if j >= self._latest_stamp:
                 if self._latest_stamp > self._applied_stamp:
                     self.superseded += 1
-                self._latest_cmd = self._fresh_cmd = cmd
+                self._fresh_cmd = cmd
                 self._latest_stamp = j
-            return
-        k = self.sim.state().k
-        if j < k - self._delay + 1 or j > k:
-            self._warn(f'/tendon_commands: unexpected stamp for step {j} (sim at step {k}); ignored')
             return
         if j >= 0:
             self._latency.add(time.monotonic_ns() - self._pub_ns[j & (_RING - 1)])
         self._first_answered = True
-        self._pending[j] = cmd
+        self._queue.put(j, cmd)
         self._advance()
+
+    def _refused(self, what: str, ns: int, k: int):
+        text = self._gate.describe(what, ns, k)
+        self._warn(f'{text} ({self._gate.total_refused} refused so far)', key='refused')
+        if self._throttled('refused_diag', 0.5):
+            self._diag.publish(diag.WARN, 'command boundary', text, self._gate.stats())
 
     # ---------------------------------------------------------------- stepping
     def _publish_state(self):
         s = self.sim.state()
         sec, nsec = divmod(s.k * self._dt_ns, 1_000_000_000)
         self._stamp.sec, self._stamp.nanosec = sec, nsec
-        # the loop's inputs first (the controllers wait for them), then the monitoring topics
-        self._raw_joints(self._pack_joints(sec, nsec, s.q.tolist(), s.qd.tolist(),
-                                           s.effort.tolist()))
-        self._raw_wrench(self._pack_wrench(sec, nsec, *s.wrench.tolist()))
-        self._pub_ns[s.k & (_RING - 1)] = time.monotonic_ns()
-        self._raw_clock(self._pack_clock(sec, nsec))
-        self._raw_tendons(self._pack_tendons(sec, nsec, s.spool.tolist(), (), s.tension.tolist()))
-        px, py, pz, qw, qx, qy, qz = s.env_pose.tolist()
-        self._raw_env(self._pack_env(sec, nsec, px, py, pz, qx, qy, qz, qw))
+        self._k_published = s.k
+        self._states.publish(s, sec, nsec, self._inputs_sent)
         self.published += 1
-        if s.slack.any() or s.overtension.any():
-            self._diagnose(s)
+        if (s.slack.any() or s.overtension.any()) and self._throttled('tendons', 0.5):
+            self._diag.publish(diag.WARN, 'tendons', 'tendon slack or over-tension',
+                               {f'{n}.{what}': bool(flag)
+                                for n, sl, ov in zip(TENDON_NAMES, s.slack, s.overtension)
+                                for what, flag in (('slack', sl), ('overtension', ov))})
         if self._end_step is not None and s.k >= self._end_step and self._mode == 'realtime':
             self._finish(0, f'scenario finished at t = {s.t:.3f} s')
 
-    def _diagnose(self, s):
-        now = time.monotonic()
-        if now - getattr(self, '_diag_t', 0.0) < 0.5:
-            return
-        self._diag_t = now
-        arr = DiagnosticArray()
-        arr.header.stamp = self._stamp
-        st = DiagnosticStatus(level=DiagnosticStatus.WARN, name='hand_sim_node: tendons',
-                              hardware_id='tendon_finger')
-        st.message = 'tendon slack or over-tension'
-        st.values = [KeyValue(key=f'{n}.{what}', value=str(bool(flag)))
-                     for n, sl, ov in zip(TENDON_NAMES, s.slack, s.overtension)
-                     for what, flag in (('slack', sl), ('overtension', ov))]
-        arr.status = [st]
-        self._pub_diag.publish(arr)
+    def _inputs_sent(self):
+        self._pub_ns[self._k_published & (_RING - 1)] = time.monotonic_ns()
 
     def _step_with(self, cmd):
         try:
@@ -241,40 +252,30 @@ class HandSimNode(Node):
             self.sim.step()
         except FingerError as exc:
             self.get_logger().error(f'simulation stopped: {exc}')
-            self._report_error(str(exc))
+            self._diag.publish(diag.ERROR, 'physics', str(exc))
             self._finish(3, str(exc))
             return False
         return True
 
-    def _report_error(self, text: str):
-        arr = DiagnosticArray()
-        arr.header.stamp = self._stamp
-        arr.status = [DiagnosticStatus(level=DiagnosticStatus.ERROR, name='hand_sim_node: physics',
-                                       message=text, hardware_id='tendon_finger')]
-        self._pub_diag.publish(arr)
-
     def _advance(self):
+        """Lockstep: step while the command for the next step is known."""
+        queue = self._queue
         while not self.done:
             k = self.sim.state().k
-            need = k - self._delay + 1
-            if need < 0:
-                if not self._first_answered:
-                    # Start-up handshake through the whole loop: state 0 goes round once
-                    # (re-sent on a stall like any step) before a second one is in flight,
-                    # so a node whose endpoints matched late (or a stale /loop_ready from a
-                    # previous run) costs one re-send, never a lost step. Only timing changes:
-                    # the hold command is applied either way.
-                    return
-                cmd = self._hold
-            elif need in self._pending:
-                cmd = self._pending.pop(need)
-            else:
+            if not self._first_answered and queue.needed(k) < 0:
+                # Start-up handshake through the whole loop: state 0 goes round once
+                # (re-sent on a stall like any step) before a second one is in flight,
+                # so a node whose endpoints matched late (or a stale /loop_ready from a
+                # previous run) costs one re-send, never a lost step. Only timing changes:
+                # the hold command is applied either way.
+                return
+            if not queue.ready(k):
                 return
             if self._end_step is not None and k >= self._end_step:
                 # the loop has answered the last state: every topic has its last message
                 self._finish(0, f'scenario finished at t = {self.sim.state().t:.3f} s')
                 return
-            if not self._step_with(cmd):
+            if not self._step_with(queue.pop(k)):
                 return
             self._last_progress = time.monotonic()
             self._publish_state()
@@ -287,6 +288,20 @@ class HandSimNode(Node):
             self.get_logger().info(f'{why}; {self.published} states published')
             self._report_stats(final=True)
 
+    # ---------------------------------------------------------------- foreign publishers
+    def _check_publishers(self, arm: bool = False):
+        quiet = time.monotonic() - self._t_accept > _QUIET
+        found = self._watch.arm() if arm else self._watch.check(quiet)
+        while self._watch.notes:
+            self.get_logger().warn(self._watch.notes.pop(0))
+        for f in found:
+            text = (f'foreign publisher on {f.topic}: node {f.node}'
+                    + (' (present at start)' if f.at_start else '') + ': not part of this graph')
+            self.get_logger().error(text)
+            self._diag.publish(diag.ERROR, 'foreign publisher', text, {'topic': f.topic, 'node': f.node})
+            if self._p.foreign_publishers == 'stop':
+                self._finish(EXIT_FOREIGN, f'run stopped: {text}')
+
     # ---------------------------------------------------------------- instrumentation
     def loop_stats(self) -> dict:
         """Counters and latency summaries of the run so far (see the module docstring)."""
@@ -294,6 +309,8 @@ class HandSimNode(Node):
         steps = self.sim.state().k
         out = {'mode': self._mode, 'lockstep_delay': self._delay, 'steps': steps,
                'states_published': self.published, 'commands_received': self.commands,
+               'commands': self._gate.stats(),
+               'foreign_publishers': [f'{f.topic} {f.node}' for f in self._watch.reported],
                'wall_s': round(wall, 4), 'cpu_s': round(time.process_time(), 3),
                'epoch_start': round(time.time() - (time.monotonic() - self._t_first), 3)
                if self._t_first else None,
@@ -302,14 +319,9 @@ class HandSimNode(Node):
                'steps_per_s': round(steps / wall, 1) if wall > 0 else None,
                'loop_latency': self._latency.summary()}
         if self._mode == 'realtime':
-            out.update({'real_time_factor': self._rtf, 'period_ns': self._period_ns,
-                        'sim_s_per_wall_s': round(steps * self._dt_ns / 1e9 / wall, 4) if wall > 0 else None,
-                        'periods': self.periods, 'missed_periods': self.missed_periods,
-                        'missed_fraction': (self.missed_periods / (self.periods + self.missed_periods)
-                                            if self.periods else None),
-                        'superseded_commands': self.superseded,
-                        'start_lateness': self._lateness.summary(),
-                        'period_interval': self._interval.summary()})
+            out.update(self._pacer.stats())
+            out.update({'real_time_factor': self._rtf, 'superseded_commands': self.superseded,
+                        'sim_s_per_wall_s': round(steps * self._dt_ns / 1e9 / wall, 4) if wall > 0 else None})
         if self._loop is not None:
             out.update({'wakeups': self._loop.wakeups, 'taken': self._loop.taken})
         return out
@@ -318,107 +330,40 @@ class HandSimNode(Node):
         stats = self.loop_stats()
         if final:
             self.get_logger().info('loop stats: ' + json.dumps(stats, sort_keys=True))
-        arr = DiagnosticArray()
-        arr.header.stamp = self._stamp
-        values = []
-        for key, v in sorted(stats.items()):
-            if isinstance(v, dict):
-                values += [KeyValue(key=f'{key}.{k2}', value=str(v2)) for k2, v2 in sorted(v.items())]
-            else:
-                values.append(KeyValue(key=key, value=str(v)))
-        arr.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name='hand_sim_node: loop',
-                                       message='finished' if final else 'running',
-                                       hardware_id='tendon_finger', values=values)]
-        try:
-            self._pub_diag.publish(arr)
-        except Exception:  # noqa: BLE001 - context shutting down
-            pass
+            self._say_exit()
+        level = (diag.ERROR if self._watch.reported else
+                 diag.WARN if self._gate.total_refused else diag.OK)
+        self._diag.publish(level, 'loop', 'finished' if final else 'running', stats)
 
-    # ---------------------------------------------------------------- start-up
-    def _on_ready(self, msg: String):
-        name, counts = parse_announcement(msg.data)
-        self._ready_nodes.add(name)
-        self._announced[name] = counts
+    def _say_exit(self):
+        """At exit, once: the run had refused commands / foreign publishers."""
+        if self._said_exit:
+            return
+        self._said_exit = True
+        gate = self._gate
+        if gate.total_refused:
+            counts = ', '.join(f'{r}: {n}' for r, n in gate.refused.items() if n)
+            self.get_logger().warn(f'this run refused {gate.total_refused} tendon commands ({counts})')
+        if self._watch.reported:
+            self.get_logger().error('this run had foreign publishers: '
+                                    + '; '.join(f'{f.topic} from {f.node}' for f in self._watch.reported))
 
-    def _unmatched_peers(self) -> list[str]:
-        """Controller topics whose announced matched subscriptions are fewer than the
-        subscriptions this node sees in the ROS graph (empty: every peer matched)."""
-        out = []
-        try:
-            for name, counts in self._announced.items():
-                for topic, n in counts.items():
-                    seen = len(self.get_subscriptions_info_by_topic(topic))
-                    if n < seen:
-                        out.append(f'{name} {topic} {n}/{seen}')
-        except Exception:  # noqa: BLE001 - a graph query failing only skips this check
-            return []
-        return out
-
-    def _graph_ready(self) -> bool:
-        """Own endpoints matched, and every node of ``wait_for_nodes`` announced on
-        /loop_ready that all of its loop endpoints are matched; then, for at most
-        ``READY_SETTLE`` s, until every state publisher has matched every subscription the
-        ROS graph shows, and every controller's announced matches cover the subscribers this
-        node sees on the controller's topics (a late match loses a subscriber's first steps)."""
-        p = self._node_params.value
-        if not (self._pub_joints.get_subscription_count() >= p.expected_state_subscribers
-                and self._sub_cmd.get_publisher_count() >= 1
-                and {n for n in p.wait_for_nodes if n} <= self._ready_nodes):
-            return False
-        now = time.monotonic()
-        if self._matched_since is None:
-            self._matched_since = now
-        waited = now - self._matched_since
-        if waited < _GRAPH_SETTLE:
-            # a short settle even when complete: the other participants' own matching (e.g.
-            # a late subscriber of a controller's output) finishes around the same time
-            return False
-        own = endpoints_complete(self, (self._pub_joints, self._pub_wrench, self._pub_clock,
-                                        self._pub_tendons, self._pub_env), (self._sub_cmd,))
-        peers = self._unmatched_peers()
-        if own and not peers:
-            return True
-        if waited >= _PEERS_SETTLE:
-            self.get_logger().warn(f'starting after {_PEERS_SETTLE} s although not every '
-                                   f'subscriber is matched yet (own endpoints complete: {own}; '
-                                   f'unmatched: {peers}): they may miss the first steps')
-            return True
-        return False
-
-    def _wait_for_graph(self, executor) -> bool:
-        p = self._node_params.value
-        start = time.monotonic()
-        deadline = start + p.start_timeout
-        next_note = start + 10.0
-        while rclpy.ok(context=self.context) and not self._stop.requested and not self._graph_ready():
-            now = time.monotonic()
-            if now > deadline or now > next_note:
-                text = (f'/joint_states has {self._pub_joints.get_subscription_count()} of '
-                        f'{p.expected_state_subscribers} subscribers, /tendon_commands '
-                        f'{self._sub_cmd.get_publisher_count()} publishers, ready nodes '
-                        f'{sorted(self._ready_nodes)} of {list(p.wait_for_nodes)}')
-                if now > deadline:
-                    self.get_logger().error(f'graph not up after {p.start_timeout} s: {text}')
-                    return False
-                self.get_logger().info(f'waiting for the graph: {text}')
-                next_note = now + 10.0
-            executor.spin_once(timeout_sec=0.05)
-        return True
-
+    # ---------------------------------------------------------------- loops
     def spin(self):
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
-        p = self._node_params.value
+        p = self._p
         with StopSignals() as stop:
             self._stop = stop
             try:
                 if self._mode == 'lockstep' or any(n for n in p.wait_for_nodes):
                     # realtime in a graph waits for it too, so the first states reach every node
-                    if not self._wait_for_graph(executor):
-                        if not stop.requested:
+                    if not self._readiness.wait(executor, p, stop):
+                        if not stop.requested and self.context.ok():
                             self.exit_code = 1
                         return
                 self._loop = TakeLoop(self, [(self._sub_cmd, self._on_command)])
+                self._check_publishers(arm=True)
                 tune_gc()
                 if self._mode == 'lockstep':
                     self.get_logger().info('graph up: starting lockstep')
@@ -437,67 +382,50 @@ class HandSimNode(Node):
     def _lockstep_loop(self, executor):
         loop = self._loop
         self._t_first = self._last_progress = time.monotonic()
+        self._last_housekeeping = self._last_stats = self._t_first
         self._publish_state()
         self._advance()
-        self._last_housekeeping = self._last_stats = self._t_first
         while self._running():
             loop.wait(LOOP_WAIT_NS)
             loop.take_all()
             now = time.monotonic()
-            stall = self._node_params.value.stall_timeout
+            stall = self._p.stall_timeout
             if now - self._last_progress > stall:
-                self._warn(f'no command for step {max(0, self.sim.state().k - self._delay + 1)} after '
-                           f'{stall} s: re-sending state')
+                self._warn(f'no command for step {self._queue.awaited()} after {stall} s: '
+                           're-sending state', key='stall')
                 self._last_progress = now
                 self._publish_state()
             self._housekeeping(executor, now)
 
     def _housekeeping(self, executor, now: float):
         """Every HOUSEKEEPING_PERIOD of wall time (``now``, s) let the executor serve the
-        node's other entities (parameters, /loop_ready); every _STATS_PERIOD report the loop
-        stats."""
+        node's other entities (parameters, /loop_ready) and look for foreign publishers;
+        every _STATS_PERIOD report the loop stats."""
         if now - self._last_housekeeping >= HOUSEKEEPING_PERIOD:
             self._last_housekeeping = now
             executor.spin_once(timeout_sec=0)
-            if now - self._last_stats >= _STATS_PERIOD:
+            self._check_publishers()
+            if now - self._last_stats >= _STATS_PERIOD and not self.done:
                 self._last_stats = now
                 self._report_stats()
 
+    def _wait_and_take(self, timeout_ns: int):
+        self._loop.wait(timeout_ns)
+        self._loop.take_all()
+
     def _realtime_loop(self, executor):
-        """Absolute deadlines t0 + k·period (period = control_dt / real_time_factor of wall
-        time): wait for commands until the deadline (the wait set wakes on each), then apply
-        the newest one, step (control_dt of sim time) and publish."""
-        loop = self._loop
-        period = self._period_ns
-        mono = time.monotonic_ns
-        ring = _RING - 1
+        """Wait for commands until each deadline (``pacing``), then apply the newest one
+        (through the watchdog), step (control_dt of sim time) and publish."""
+        loop, pacer, ring = self._loop, self._pacer, _RING - 1
         self._publish_state()
-        t0 = mono()
+        t0 = pacer.start()
         self._t_first = t0 / 1e9
-        last_start = None
-        self._last_housekeeping = self._last_stats = t0 / 1e9
-        k = 0
+        self._last_housekeeping = self._last_stats = self._t_first
         while self._running():
-            k += 1
-            deadline = t0 + k * period
-            now = mono()
-            while now < deadline:
-                loop.wait(deadline - now)
-                loop.take_all()
-                now = mono()
+            now, missed = pacer.wait_next(self._wait_and_take)
             loop.take_all()  # a command that arrived with the deadline
-            late = now - deadline
-            if late > period:
-                # whole periods were missed: count them, keep the absolute schedule
-                missed = late // period
-                self.missed_periods += missed
-                k += missed
-                self._pub_missed.publish(UInt64(data=self.missed_periods))
-            self.periods += 1
-            self._lateness.add(late)
-            if last_start is not None:
-                self._interval.add(now - last_start)
-            last_start = now
+            if missed:
+                self._pub_missed.publish(UInt64(data=pacer.missed))
             j = self._latest_stamp
             if j != self._applied_stamp and j >= 0:
                 # state stamp -> the command derived from it is applied (now)
@@ -507,47 +435,52 @@ class HandSimNode(Node):
             state = self.sim.state()
             cmd = self._watchdog.update(state.t, state.q, fresh)
             if self._watchdog.events:
-                self._report_watchdog(self._watchdog.events.pop(0))
+                self._report_watchdog(*self._watchdog.events.pop(0))
             if not self._step_with(cmd):
                 return
             self._publish_state()
             self._housekeeping(executor, now / 1e9)
-        self._t_last = mono() / 1e9
+        if self._t_last is None:
+            self._t_last = time.monotonic()
 
-    def _report_watchdog(self, event):
-        what, t = event
-        arr = DiagnosticArray()
-        arr.header.stamp = self._stamp
-        timeout = self._node_params.value.watchdog.timeout
-        if what == 'tripped':
-            st = DiagnosticStatus(level=DiagnosticStatus.WARN, name='hand_sim_node: command watchdog',
-                                  message=f'no tendon command for {timeout * 1e3:.0f} ms of sim time: '
-                                          'ramping the spools to the pretension hold',
-                                  hardware_id='tendon_finger')
-            self.get_logger().warn(f'{st.message} (t = {t:.3f} s)')
+    def _report_watchdog(self, what: str, t: float):
+        timeout = self._p.watchdog.timeout
+        tripped = what == 'tripped'
+        text = (f'no tendon command for {timeout * 1e3:.0f} ms of sim time: ramping the spools '
+                'to the pretension hold' if tripped else 'tendon commands resumed')
+        if tripped:
+            self.get_logger().warn(f'{text} (t = {t:.3f} s)')
         else:
-            st = DiagnosticStatus(level=DiagnosticStatus.OK, name='hand_sim_node: command watchdog',
-                                  message='tendon commands resumed', hardware_id='tendon_finger')
-            self.get_logger().info(f'{st.message} (t = {t:.3f} s)')
-        st.values = [KeyValue(key='sim_time', value=f'{t:.3f}')]
-        arr.status = [st]
-        self._pub_hold.publish(Bool(data=what == 'tripped'))
-        self._pub_diag.publish(arr)
+            self.get_logger().info(f'{text} (t = {t:.3f} s)')
+        self._pub_hold.publish(Bool(data=tripped))
+        self._diag.publish(diag.WARN if tripped else diag.OK, 'command watchdog', text,
+                           {'sim_time': f'{t:.3f}'})
 
+    # ---------------------------------------------------------------- shutdown
     def close(self):
-        # reliable delivery of the last messages before the process goes away
-        for pub in (self._pub_clock, self._pub_joints, self._pub_wrench, self._pub_tendons,
-                    self._pub_env, self._pub_diag):
-            if not self.context.ok():
-                break
-            try:
-                pub.wait_for_all_acked(Duration(seconds=2.0))
-            except Exception:  # context already shut down (SIGINT): nothing more to deliver
-                break
+        """Log the loop stats, then give the subscribers at most ``shutdown_timeout`` s in
+        all to acknowledge the last messages (a dead reader never does: it is named and
+        left behind)."""
         if not self.done:
             self._t_last = time.monotonic()
             self.get_logger().info('loop stats: ' + json.dumps(self.loop_stats(), sort_keys=True))
-        self.get_logger().info(f'closing: {self.published} states, {self.missed_periods} missed periods')
+        self._say_exit()
+        budget = self._p.shutdown_timeout
+        deadline = time.monotonic() + budget
+        unacked = []
+        for pub in self._state_pubs + (self._pub_diag,):
+            if not self.context.ok():
+                break
+            left = max(0.0, deadline - time.monotonic())
+            try:
+                if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                    unacked.append(pub.topic_name)
+            except Exception:  # noqa: BLE001 - context already shut down (SIGINT): nothing more to deliver
+                break
+        if unacked:
+            self.get_logger().warn(f'shutdown: {", ".join(unacked)} not acknowledged by every '
+                                   f'subscriber within {budget} s (a dead reader?): closing anyway')
+        self.get_logger().info(f'closing: {self.published} states, {self._pacer.missed} missed periods')
 
 
 def main(args=None):

@@ -41,11 +41,28 @@ class SimNodeParams:
                        '(stamps, /clock, the watchdog timeout) is unchanged; lockstep ignores it',
         'range': (0.01, 10.0)})
 
+    command_window: float = field(default=0.1, metadata={
+        'description': 'realtime: oldest accepted /tendon_commands stamp, in sim seconds before the '
+                       'current step (newer than the current step is always refused)',
+        'range': (0.001, 10.0)})
+    command_publisher: str = field(default='', metadata={
+        'description': "the only node allowed to publish /tendon_commands ('' = any one node; the "
+                       "graph's is tendon_controller)"})
+    foreign_publishers: str = field(default='stop', metadata={
+        'description': "a foreign publisher on a loop topic: 'stop' the run (exit 4) or only 'warn'; "
+                       'both report an ERROR on /diagnostics'})
+    shutdown_timeout: float = field(default=2.0, metadata={
+        'description': 'wall-clock seconds, in all, to wait at shutdown for subscribers to '
+                       'acknowledge the last messages (a dead reader never does)',
+        'range': (0.0, 60.0)})
+
     watchdog: WatchdogParams = field(default_factory=WatchdogParams)
 
     def __post_init__(self):
         if self.mode not in ('lockstep', 'realtime'):
             raise ConfigError('mode', f"must be 'lockstep' or 'realtime', got {self.mode!r}")
+        if self.foreign_publishers not in ('stop', 'warn'):
+            raise ConfigError('foreign_publishers', f"must be 'stop' or 'warn', got {self.foreign_publishers!r}")
         if not self.real_time_factor > 0:
             raise ConfigError('real_time_factor', f'must be > 0, got {self.real_time_factor!r}')
 

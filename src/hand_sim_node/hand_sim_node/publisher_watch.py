@@ -1,0 +1,97 @@
+"""Foreign publishers on the simulator's loop topics (issue 14), from the ROS graph.
+
+rclpy 7.1.6 (Jazzy) gives no publisher identity per message: ``take_message`` returns only
+timestamps and sequence numbers in its message info (no ``publisher_gid``). So the identity
+check is made on the graph: ``get_publishers_info_by_topic`` lists each publisher endpoint
+with its gid and node. :meth:`PublisherWatch.arm` takes a baseline when the loop starts;
+:meth:`PublisherWatch.check` (a few times a second) reports every endpoint that appears
+afterwards:
+
+* on a topic the simulator publishes (``/clock``, ``/joint_states``, ...): any new endpoint
+  is foreign (nobody else may publish them). At arm time an endpoint of another node is
+  foreign too; one of a node with the simulator's own name is only warned about (the
+  endpoint of a killed predecessor stays in the graph until its lease expires, ~20 s).
+* on ``/tendon_commands``: only the node named ``command_publisher`` ('' = any node) may
+  publish, and only one endpoint at a time. A new endpoint of that node while commands have
+  stopped (``commands_quiet``) is a restarted controller and replaces the old one; any other
+  new endpoint is foreign.
+
+Each foreign endpoint is reported once, as ``(topic, node)``.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+
+class Foreign(NamedTuple):
+    topic: str
+    node: str
+    at_start: bool = False
+
+
+def _fqn(info) -> str:
+    ns = info.node_namespace or '/'
+    return f"{ns.rstrip('/')}/{info.node_name}"
+
+
+class PublisherWatch:
+    def __init__(self, node, own_topics, command_topic: str, command_publisher: str = ''):
+        self._node = node
+        self._me = node.get_fully_qualified_name()
+        self._own = list(own_topics)
+        self._cmd = command_topic
+        self.command_publisher = command_publisher
+        self._known: dict[str, set] = {}
+        self.reported: list[Foreign] = []
+        self.notes: list[str] = []          # warnings and replacements, for the log
+        self.armed = False
+
+    def _allowed(self, name: str) -> bool:
+        want = self.command_publisher
+        return not want or name.lstrip('/') == want.lstrip('/') or name.rsplit('/', 1)[-1] == want
+
+    def _endpoints(self, topic: str) -> dict:
+        return {tuple(i.endpoint_gid): _fqn(i) for i in self._node.get_publishers_info_by_topic(topic)}
+
+    def arm(self) -> list[Foreign]:
+        """Baseline of the publishers present now; returns the foreign ones among them."""
+        found = []
+        for topic in self._own + [self._cmd]:
+            eps = self._endpoints(topic)
+            self._known[topic] = set(eps)
+            for name in eps.values():
+                if topic == self._cmd:
+                    ok = self._allowed(name)
+                else:
+                    ok = name == self._me
+                    mine = sum(1 for n in eps.values() if n == self._me)
+                    if ok and mine > 1:
+                        self.notes.append(f'{topic}: {mine} publishers of a node named {self._me} '
+                                          '(a dead predecessor, or another graph on this domain)')
+                if not ok:
+                    found.append(Foreign(topic, name, True))
+            if topic == self._cmd and len(eps) > 1 and not found:
+                self.notes.append(f'{topic}: {len(eps)} publishers at start: {sorted(eps.values())}')
+        self.armed = True
+        self.reported += found
+        return found
+
+    def check(self, commands_quiet: bool) -> list[Foreign]:
+        """Foreign endpoints that appeared since the last call (see the module)."""
+        if not self.armed:
+            return []
+        found = []
+        for topic in self._own + [self._cmd]:
+            eps = self._endpoints(topic)
+            known = self._known[topic]
+            for gid, name in eps.items():
+                if gid in known:
+                    continue
+                known.add(gid)
+                if topic == self._cmd and commands_quiet and self._allowed(name):
+                    self.notes.append(f'{topic}: new publisher {name} while commands had stopped: '
+                                      'accepted as a restarted controller')
+                    continue
+                found.append(Foreign(topic, name))
+        self.reported += found
+        return found
