@@ -42,6 +42,22 @@ class SimNodeParams:
                        '(stamps, /clock, the watchdog timeout) is unchanged; lockstep ignores it',
         'range': (0.01, 10.0)})
 
+    command_window: float = field(default=0.1, metadata={
+        'description': 'realtime: oldest accepted /tendon_commands stamp, in sim seconds before the '
+                       'current step (newer than the current step is always refused)',
+        'range': (0.001, 10.0)})
+    command_publisher: str = field(default='', metadata={
+        'description': "the only node allowed to publish /tendon_commands ('' = any one node; the "
+                       "graph's is tendon_controller)"})
+    foreign_publishers: str = field(default='stop', metadata={
+        'description': "a foreign publisher on a loop topic: 'stop' the run (exit 4) or only 'warn'; "
+                       'both report an ERROR on /diagnostics',
+        'choices': ('stop', 'warn')})
+    shutdown_timeout: float = field(default=2.0, metadata={
+        'description': 'wall-clock seconds, in all, to wait at shutdown for subscribers to '
+                       'acknowledge the last messages (a dead reader never does)',
+        'range': (0.0, 60.0)})
+
     watchdog: WatchdogParams = field(default_factory=WatchdogParams)
 
     def __post_init__(self):
