@@ -7,7 +7,7 @@ Sections (every value SI; defaults and their physical justification in docs/mode
   environment the simulator drives), so a bad file is refused before anything starts.
 * ``physics``: control period, physics sub-steps per period, integrator, gravity.
 * ``tendons``: tendon stiffness and damping, pretension, lead-screw pitch (Eq. 4), tension
-  and spool travel limits.
+  capacity, spool travel and rate limits.
 * ``environment``: contact stiffness, damping and friction of the cylinder, its placement
   (where the fingertip first touches it, and the contact normal) and its prescribed motion
   (static, a step along the normal, or a constant velocity along its axis).
@@ -166,6 +166,10 @@ class TendonConfig:
     spool_travel: float = field(default=0.025, metadata={
         'description': 'spool carriage travel limit |s| (m); commands are clamped to it',
         'range': (1e-6, 1.0)})
+    spool_rate_limit: float = field(default=0.25, metadata={
+        'description': 'spool speed limit (m/s) of the drives: a command is clamped to this rate '
+                       'per control step (1 mm lead screw at 15,000 rpm)',
+        'range': (1e-6, 1e6)})
     slack_threshold: float = field(default=0.01, metadata={
         'description': 'a tendon whose tension is below this (N) is reported slack',
         'range': (0.0, 1e6)})
@@ -181,6 +185,7 @@ class TendonConfig:
             raise ConfigError('tendons.max_tension',
                               f'must exceed the pretension {self.pretension} N, got {self.max_tension!r}')
         _positive('tendons.spool_travel', self.spool_travel, 1.0, ' m')
+        _positive('tendons.spool_rate_limit', self.spool_rate_limit, 1e6, ' m/s')
         _nonnegative('tendons.slack_threshold', self.slack_threshold, unit=' N')
 
 
@@ -350,7 +355,7 @@ def check_model_file(path: str) -> str:
             pass
     except OSError as exc:
         raise ConfigError('model_file', f'MJCF file cannot be read ({exc.strerror}): {full}') from None
-    from .simulator import verify_model_file  # lazily: mujoco only when a model file is given
+    from .model import verify_model_file  # lazily: mujoco only when a model file is given
     try:
         verify_model_file(full)
     except ConfigError as exc:

@@ -15,11 +15,13 @@ from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES, Coupling
 from finger_core.kinematics import forward_kinematics
 from finger_core.tendons import tendon_matrix
 from hand_sim_node.sim_config import SimConfig
-from hand_sim_node.simulator import (ACTUATOR_NAMES, COUPLING_COEF_TOL, COUPLING_FIT_FILE,
-                                     COUPLING_FIT_RANGE, COUPLING_FIT_SAMPLES, COUPLING_OPTIMALITY_TOL,
-                                     FINGER_XML, SCENE_XML, FingerSimulator, _alternation_bound,
-                                     check_coupling_fit, coupling_fit_error, coupling_fit_yaml,
-                                     coupling_polycoef, stored_coupling_fit)
+from finger_core.coupling_fit import (COUPLING_COEF_TOL, COUPLING_FIT_RANGE, COUPLING_FIT_SAMPLES,
+                                      COUPLING_OPTIMALITY_TOL, alternation_bound, coupling_fit_error,
+                                      check_coupling_fit, coupling_fit_yaml, coupling_polycoef,
+                                      stored_coupling_fit)
+from hand_sim_node.model import (ACTUATOR_NAMES, COUPLING_FIT_FILE, FINGER_XML, SCENE_XML,
+                                 verify_model)
+from hand_sim_node.simulator import FingerSimulator
 
 SCENES = (FINGER_XML, SCENE_XML)
 
@@ -52,7 +54,7 @@ def test_menagerie_conventions(path):
     assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, 'home') >= 0
     # the home keyframe satisfies the coupling: theta4 = poly(0)
     k = m.key('home')
-    assert k.qpos[3] == pytest.approx(stored_coupling_fit()['polycoef'][0], abs=1e-12)
+    assert k.qpos[3] == pytest.approx(stored_coupling_fit(COUPLING_FIT_FILE)['polycoef'][0], abs=1e-12)
 
 
 def test_forward_kinematics_equals_the_fingertip_site(scene):
@@ -95,7 +97,7 @@ def test_stored_coupling_fit_is_the_lp_fit_of_the_current_geometry():
     """models/dip_coupling_fit.yaml, which the simulator checks the MJCF against at start-up,
     is what the LP gives for finger_core's CouplingParams today: a change of the coupling
     geometry (or of Eq. 17's code) without regenerating the stored fit fails here."""
-    fit = stored_coupling_fit()
+    fit = stored_coupling_fit(COUPLING_FIT_FILE)
     p = CouplingParams()
     assert fit['coupling'] == {f: getattr(p, f) for f in ('rho', 'rp', 'Lg', 'rt', 'L3', 'branch')}
     assert fit['range'] == COUPLING_FIT_RANGE and fit['samples'] == COUPLING_FIT_SAMPLES
@@ -114,10 +116,10 @@ def test_coupling_fit_certificate_without_lp():
     """The start-up check's optimality certificate (de la Vallée Poussin bound): the stored
     fit is within COUPLING_OPTIMALITY_TOL of the best quartic; a perturbed one, or the right
     coefficients for a changed geometry, is not."""
-    c = stored_coupling_fit()['polycoef']
+    c = stored_coupling_fit(COUPLING_FIT_FILE)['polycoef']
     worst, bound = coupling_fit_error(c)
     assert 0.0 <= worst - bound < COUPLING_OPTIMALITY_TOL
-    assert worst == stored_coupling_fit()['max_error']
+    assert worst == stored_coupling_fit(COUPLING_FIT_FILE)['max_error']
     bumped = (c[0], c[1], c[2] + 1e-6, c[3], c[4])
     worst, bound = coupling_fit_error(bumped)
     assert worst - bound > 10 * COUPLING_OPTIMALITY_TOL
@@ -125,14 +127,14 @@ def test_coupling_fit_certificate_without_lp():
     assert worst - bound > 10 * COUPLING_OPTIMALITY_TOL
     # the alternation bound itself: T5 equioscillates at 6 points, a bump with 5 sign runs does not
     t = np.linspace(np.pi, 0.0, 2001)   # holds the extrema k pi/5 of T5(cos t) = cos 5t
-    assert _alternation_bound(np.cos(5 * t)) == pytest.approx(1.0, abs=1e-12)
-    assert _alternation_bound(np.cos(4 * t)) == 0.0
-    assert _alternation_bound(-3.0 * np.cos(5 * t)) == pytest.approx(3.0, abs=1e-12)
-    assert _alternation_bound(np.zeros(10)) == 0.0
+    assert alternation_bound(np.cos(5 * t)) == pytest.approx(1.0, abs=1e-12)
+    assert alternation_bound(np.cos(4 * t)) == 0.0
+    assert alternation_bound(-3.0 * np.cos(5 * t)) == pytest.approx(3.0, abs=1e-12)
+    assert alternation_bound(np.zeros(10)) == 0.0
 
 
 def _write_fit(path, **over):
-    d = dict(stored_coupling_fit())
+    d = dict(stored_coupling_fit(COUPLING_FIT_FILE))
     d.update(over)
     d['range'], d['polycoef'] = list(d['range']), list(d['polycoef'])
     path.write_text(yaml.safe_dump(d))
@@ -141,28 +143,29 @@ def _write_fit(path, **over):
 
 
 def test_check_coupling_fit_refuses_stale_or_wrong_fits(tmp_path):
-    c = stored_coupling_fit()['polycoef']
-    assert check_coupling_fit(np.array(c), 'm.xml') == c
+    c = stored_coupling_fit(COUPLING_FIT_FILE)['polycoef']
+    assert check_coupling_fit(np.array(c), 'm.xml', COUPLING_FIT_FILE) == c
     # the geometry changed, the stored fit did not: refused, naming the key that changed
     with pytest.raises(ConfigError, match=r'model\.dip_coupling.*coupling\.rho = 1\.52.*coupling\.rho = 1\.53'):
-        check_coupling_fit(np.array(c), 'm.xml', params=CouplingParams(rho=1.53))
+        check_coupling_fit(np.array(c), 'm.xml', COUPLING_FIT_FILE, params=CouplingParams(rho=1.53))
     # the model's polycoef is not the stored fit
     with pytest.raises(ConfigError, match=r'model\.dip_coupling: polycoef must be the Eq\. 17 fit'):
-        check_coupling_fit(np.array(c) + [0.0, 0.0, 2 * COUPLING_COEF_TOL, 0.0, 0.0], 'm.xml')
+        check_coupling_fit(np.array(c) + [0.0, 0.0, 2 * COUPLING_COEF_TOL, 0.0, 0.0], 'm.xml',
+                           COUPLING_FIT_FILE)
     # a stored fit whose record was updated for a new geometry but whose coefficients were not
-    coupling = dict(stored_coupling_fit()['coupling'], rho=1.53)
+    coupling = dict(stored_coupling_fit(COUPLING_FIT_FILE)['coupling'], rho=1.53)
     f = _write_fit(tmp_path / 'stale.yaml', coupling=coupling)
     try:
         with pytest.raises(ConfigError, match='not the minimax fit'):
-            check_coupling_fit(np.array(c), 'm.xml', params=CouplingParams(rho=1.53), fit_file=f)
+            check_coupling_fit(np.array(c), 'm.xml', f, params=CouplingParams(rho=1.53))
         # a stored fit (and model) that is not minimax, with a consistent max_error
         bumped = (c[0], c[1], c[2] + 1e-6, c[3], c[4])
         f = _write_fit(tmp_path / 'bumped.yaml', polycoef=bumped, max_error=coupling_fit_error(bumped)[0])
         with pytest.raises(ConfigError, match='not the minimax fit'):
-            check_coupling_fit(np.array(bumped), 'm.xml', fit_file=f)
+            check_coupling_fit(np.array(bumped), 'm.xml', f)
         f = _write_fit(tmp_path / 'short.yaml', polycoef=c[:4])
         with pytest.raises(ConfigError, match='malformed stored fit'):
-            check_coupling_fit(np.array(c), 'm.xml', fit_file=f)
+            check_coupling_fit(np.array(c), 'm.xml', f)
     finally:
         stored_coupling_fit.cache_clear()
 
@@ -183,7 +186,7 @@ def test_coupling_polynomial_is_the_eq17_fit(scene):
     coeffs, err = coupling_polycoef()
     eq = m.equality('dip_coupling')
     assert np.abs(eq.data[:5] - coeffs).max() < COUPLING_COEF_TOL
-    assert np.abs(eq.data[:5] - stored_coupling_fit()['polycoef']).max() < COUPLING_COEF_TOL
+    assert np.abs(eq.data[:5] - stored_coupling_fit(COUPLING_FIT_FILE)['polycoef']).max() < COUPLING_COEF_TOL
     # minimax fit beats finger_core's least-squares fit and stays well inside the 1e-3 budget
     _, lsq_err = fit_polynomial(lo=COUPLING_FIT_RANGE[0], hi=COUPLING_FIT_RANGE[1])
     assert err < 3.1e-4 < lsq_err
@@ -197,17 +200,18 @@ def test_coupling_polynomial_is_the_eq17_fit(scene):
 
 def test_simulator_refuses_a_model_that_drifted_from_finger_core():
     sim = FingerSimulator()
-    sim.model.site_pos[sim._site_tip, 1] = 0.021          # L4 = 21 mm instead of 20
+    verify_model(sim.model, sim.index)   # as loaded: accepted
+    sim.model.site_pos[sim.index.site_tip, 1] = 0.021          # L4 = 21 mm instead of 20
     with pytest.raises(ConfigError, match='model.fingertip'):
-        sim._verify_model()
+        verify_model(sim.model, sim.index)
     sim = FingerSimulator()
-    sim.model.eq_data[sim._eq, 2] += 1e-6
+    sim.model.eq_data[sim.index.eq, 2] += 1e-6
     with pytest.raises(ConfigError, match='model.dip_coupling'):
-        sim._verify_model()
+        verify_model(sim.model, sim.index)
     sim = FingerSimulator()
     sim.model.wrap_prm[0] = -0.0056
     with pytest.raises(ConfigError, match='model.tendon'):
-        sim._verify_model()
+        verify_model(sim.model, sim.index)
 
 
 def test_finger_alone_steps_10_s_of_random_spool_commands():
@@ -227,8 +231,10 @@ def test_finger_alone_steps_10_s_of_random_spool_commands():
 def test_scene_steps_10_s_of_random_spool_commands(stiffness):
     """Through the simulator (which raises on any MuJoCo warning): uniform random spool
     commands over the whole travel, redrawn every 1 ms, slam the finger into its limits and
-    into the surface; nothing may diverge."""
-    sim = FingerSimulator(SimConfig.from_dict({'environment': {'stiffness': stiffness}}))
+    into the surface; nothing may diverge. The drives' rate limit is lifted (it would turn the
+    jumps into a slow random walk that never reaches the surface)."""
+    sim = FingerSimulator(SimConfig.from_dict({'environment': {'stiffness': stiffness},
+                                               'tendons': {'spool_rate_limit': 1e6}}))
     rng = np.random.default_rng(4)
     travel = sim.config.tendons.spool_travel
     touched = 0

@@ -90,21 +90,65 @@ def test_time_is_exactly_k_times_control_dt():
                                  np.zeros((2, 2)), 'four', [0, 0, 0, None]])
 def test_bad_spool_command_is_refused_and_the_last_good_one_kept(bad):
     sim = FingerSimulator()
-    sim.set_spool_command([0.001, 0.0, 0.0, 0.0])
+    sim.set_spool_command([0.0002, 0.0, 0.0, 0.0])   # within the drives' rate limit
     with pytest.raises(InputError):
         sim.set_spool_command(bad)
     sim.step()
-    assert np.array_equal(sim.state().spool, [0.001, 0.0, 0.0, 0.0])
+    assert np.array_equal(sim.state().spool, [0.0002, 0.0, 0.0, 0.0])
 
 
 def test_spool_travel_is_clamped_and_flagged():
-    sim = FingerSimulator()
+    sim = make(tendons={'spool_rate_limit': 1e6})   # the travel clamp alone
     travel = sim.config.tendons.spool_travel
     sim.set_spool_command([0.1, -0.1, 0.0, 0.01])
     sim.step()
     s = sim.state()
     assert np.array_equal(s.spool, [travel, -travel, 0.0, 0.01])
     assert list(s.spool_at_limit) == [True, True, False, False]
+    assert not s.spool_rate_limited.any()
+    assert sim.clamp_counts() == {'travel': (1, 1, 0, 0), 'rate': (0, 0, 0, 0)}
+
+
+def test_spool_rate_is_limited_per_step_and_counted():
+    """A motor driver's top speed: a 1 mm jump moves each spool by at most
+    spool_rate_limit * control_dt per step, around the last applied command, and every
+    clamped step is counted per spool; commands within the rate pass bit for bit."""
+    sim = FingerSimulator()
+    dmax = sim.config.tendons.spool_rate_limit * sim.control_dt
+    assert dmax == pytest.approx(0.25e-3)
+    target = np.array([0.001, -0.001, 0.0, 0.5 * dmax])
+    sim.set_spool_command(target)
+    seen = []
+    for _ in range(6):
+        sim.step()
+        seen.append(sim.state().spool.copy())
+        assert np.all(np.abs(np.diff([np.zeros(4)] + seen, axis=0)[-1]) <= dmax * (1 + 1e-12))
+    assert list(seen[0]) == [dmax, -dmax, 0.0, 0.5 * dmax]
+    assert list(sim.state().spool) == list(target)   # reached after ceil(1 mm / dmax) = 4 steps
+    assert sim.clamp_counts() == {'travel': (0, 0, 0, 0), 'rate': (3, 3, 0, 0)}
+    # the flags belong to the step: clamped in the first three, not after
+    sim.reset()
+    sim.set_spool_command(target)
+    sim.step()
+    assert list(sim.state().spool_rate_limited) == [True, True, False, False]
+    for _ in range(3):
+        sim.step()
+    assert not sim.state().spool_rate_limited.any()
+    # a travel clamp and a rate clamp in one command: travel first, then rate
+    sim = make(tendons={'spool_travel': 0.0001})
+    sim.set_spool_command([0.01, 0.0, 0.0, 0.0])
+    sim.step()
+    assert sim.state().spool[0] == 0.0001 and sim.state().spool_at_limit[0]
+    assert sim.clamp_counts() == {'travel': (1, 0, 0, 0), 'rate': (0, 0, 0, 0)}
+    # reset clears the counts; a teleport (set_joint_state) applies the command unlimited
+    sim = FingerSimulator()
+    sim.set_spool_command([0.002, 0.0, 0.0, 0.0])
+    sim.set_joint_state(sim.state().q)
+    assert sim.state().spool[0] == 0.002
+    sim.step()
+    assert sim.state().spool[0] == 0.002 and sim.clamp_counts()['rate'] == (0, 0, 0, 0)
+    with pytest.raises(ConfigError, match='tendons.spool_rate_limit'):
+        make(tendons={'spool_rate_limit': 0.0})
 
 
 def test_set_joint_state_validates():

@@ -1,5 +1,5 @@
 # Eq. 17 minimax quartic of the DIP coupling, theta4 = sum_i polycoef[i] theta3^i, written by
-# hand_sim_node.simulator.coupling_fit_yaml() (a linear programme, scipy HiGHS). The simulator
+# finger_core.coupling_fit.coupling_fit_yaml() (a linear programme, scipy HiGHS). The simulator
 # checks finger.xml's dip_coupling polycoef against it at start-up (no LP, no scipy);
 # test_model.py re-derives it. Regenerate after any change of the coupling geometry.
 coupling: {rho: 1.52, rp: 0.004, Lg: 0.027, rt: 0.0062, L3: 0.03, branch: -1}   # finger_core.geometry.CouplingParams

@@ -1,0 +1,95 @@
+"""``SimState``: the simulator's snapshot after a control step, with named fields.
+
+``pack_state`` builds one from plain lists of floats (and bools) given by name: the floats
+go into one read-only block whose slices are the state's arrays (one allocation instead of
+one per field), laid out by ``FLOAT_FIELDS``/``FLAG_FIELDS``, the only place that knows the
+offsets.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SimState:
+    """Snapshot of the simulator after step ``k`` (arrays are read-only).
+
+    Joint arrays in ``JOINT_NAMES`` order, tendon arrays in ``TENDON_NAMES`` order, Cartesian
+    quantities in ``finger_base``.
+    """
+
+    k: int                    #: control step index
+    t: float                  #: sim time (s), exactly k * control_dt
+    q: np.ndarray             #: (4,) rad joint angles θ1..θ4
+    qd: np.ndarray            #: (4,) rad/s joint velocities
+    effort: np.ndarray        #: (4,) N·m tendon torques on the joints, (R f, 0): Eq. 3; θ4 has no tendon
+    tendon_length: np.ndarray  #: (4,) m joint-side path length -Rᵀθ[:3] relative to θ = 0
+    tendon_stretch: np.ndarray  #: (4,) m elastic stretch δ = f_pre/k + s - Rᵀθ[:3]
+    spool: np.ndarray         #: (4,) m spool (carriage) positions applied over the last period
+    spool_at_limit: np.ndarray  #: (4,) bool the command was clamped to the travel limit
+    spool_rate_limited: np.ndarray  #: (4,) bool the command was clamped to the rate limit
+    tension: np.ndarray       #: (4,) N tendon tensions f ≥ 0
+    motor_torque: np.ndarray  #: (4,) N·m lead-screw motor torques d f / 2π (Eq. 4)
+    slack: np.ndarray         #: (4,) bool tension below tendons.slack_threshold
+    overtension: np.ndarray   #: (4,) bool elastic demand k δ + c δ̇ above tendons.max_tension
+    wrench: np.ndarray        #: (6,) [F N, T N·m] environment on fingertip, sensor model applied
+    wrench_true: np.ndarray   #: (6,) the same without noise, bias or filter
+    in_contact: bool          #: the fingertip pad touches the surface
+    link_contact: bool        #: some other finger link touches the surface
+    fingertip: np.ndarray     #: (3,) m fingertip site position (Eq. 12 point)
+    env_pose: np.ndarray      #: (7,) cylinder position (m) and orientation quaternion (w, x, y, z)
+
+
+#: (name, length) of the float arrays of a SimState, in block order.
+FLOAT_FIELDS = (('q', 4), ('qd', 4), ('effort', 4), ('tendon_length', 4), ('tendon_stretch', 4),
+                ('spool', 4), ('tension', 4), ('motor_torque', 4), ('wrench', 6),
+                ('wrench_true', 6), ('fingertip', 3), ('env_pose', 7))
+#: (name, length) of the bool arrays of a SimState, in block order.
+FLAG_FIELDS = (('spool_at_limit', 4), ('spool_rate_limited', 4), ('slack', 4), ('overtension', 4))
+
+
+def _slices(fields) -> tuple:
+    out, i = [], 0
+    for name, n in fields:
+        out.append((name, n, slice(i, i + n)))
+        i += n
+    return tuple(out)
+
+
+_FLOAT_SLICES = _slices(FLOAT_FIELDS)
+_FLAG_SLICES = _slices(FLAG_FIELDS)
+_new_object = object.__new__
+
+
+def pack_state(k: int, t: float, in_contact: bool, link_contact: bool, **arrays) -> SimState:
+    """A SimState from its scalars and every array field of ``FLOAT_FIELDS``/``FLAG_FIELDS``
+    by name, each a list (or tuple) of that many floats/bools; ValueError for a missing or
+    wrong-length field."""
+    floats: list = []
+    for name, n, _ in _FLOAT_SLICES:
+        v = arrays[name]
+        if len(v) != n:
+            raise ValueError(f'SimState.{name} must have {n} entries, got {len(v)}')
+        floats += v
+    flags: list = []
+    for name, n, _ in _FLAG_SLICES:
+        v = arrays[name]
+        if len(v) != n:
+            raise ValueError(f'SimState.{name} must have {n} entries, got {len(v)}')
+        flags += v
+    b = np.array(floats)
+    f = np.array(flags, dtype=bool)
+    b.flags.writeable = False  # views taken from here on are read-only too
+    f.flags.writeable = False
+    # SimState(...) without the frozen dataclass __init__ (21 object.__setattr__ calls): the
+    # instance is the same frozen SimState, built by filling its __dict__
+    state = _new_object(SimState)
+    d = state.__dict__
+    d.update(k=k, t=t, in_contact=bool(in_contact), link_contact=bool(link_contact))
+    for name, _, sl in _FLOAT_SLICES:
+        d[name] = b[sl]
+    for name, _, sl in _FLAG_SLICES:
+        d[name] = f[sl]
+    return state
