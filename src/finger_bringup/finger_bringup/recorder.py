@@ -18,7 +18,16 @@ executor still runs ten times a second for the node's services (parameters).
 
 SIGINT and SIGTERM stop the loop; the node then takes what is still queued, finalizes the
 bag (last chunk, MCAP summary, ``metadata.yaml``) and exits 0. After a SIGKILL run
-``python -m finger_bringup.bag recover <bag>``.
+``python -m finger_bringup.bag recover <bag>``, or restart the recorder with the same
+parameters and ``resume:=true``: it recovers the killed file and writes the next file of
+the same bag (``<bag>_1.mcap``, ...); metadata.yaml then lists every file and the gap.
+
+On a full disk (ENOSPC) the recorder closes the bag at its last complete chunk, prints one
+line naming the bag and the free space, and exits with status 3 (:data:`EXIT_DISK_FULL`):
+it is an observer, the experiment it records goes on without it.
+
+The nodes publishing on each topic (name and namespace) are stored in the bag
+(``custom_data['publishers']``), so that a bag a second graph wrote into says so.
 
 Progress is published on ``~/status`` (diagnostic_msgs/DiagnosticStatus) after every
 completed chunk and at least once a second: messages written, how many of them are in
@@ -30,6 +39,7 @@ from __future__ import annotations
 
 import importlib
 import signal
+from collections import Counter
 import sys
 import threading
 import time
@@ -44,8 +54,10 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from finger_bringup.bag import (DEFAULT_CHUNK_SIZE, INFINITE_NS, BagExistsError, BagWriter,
-                                qos_profile_dict, type_description_hash_or_empty)
+from finger_bringup.bag import (DEFAULT_CHUNK_SIZE, INFINITE_NS, BagError, BagFullError,
+                                BagWriter, qos_profile_dict, resume_writer,
+                                type_description_hash_or_empty)
+from finger_bringup.bag.writer import RESERVE_BYTES
 from finger_core.errors import ConfigError
 
 #: Every topic of the graph and its type: the recorder's default ``topics``. The graph
@@ -76,6 +88,9 @@ _HOUSEKEEPING_PERIOD = 0.1  # s: signals, services (parameters), chunk_interval,
 # and ~15% less CPU than taking at once, measured with 12 topics at 1 kHz).
 _BATCH_DELAY = 0.0005
 _STATUS_PERIOD = 1.0
+_PUBLISHERS_PERIOD = 1.0  # s between looks at who publishes on the recorded topics
+#: Exit status: the disk filled up; the bag was closed at its last complete chunk.
+EXIT_DISK_FULL = 3
 
 
 def topic_specs(topics: dict[str, str] = GRAPH_TOPICS) -> list[str]:
@@ -137,6 +152,10 @@ class Recorder(Node):
             description='Bag directory to create (must not exist; never overwritten). '
                         'Empty: rosbag2_YYYY_MM_DD-HH_MM_SS in the working directory.',
             read_only=True))
+        self.declare_parameter('resume', False, ParameterDescriptor(
+            description='If output exists: recover its last file (a killed recorder) and '
+                        'write the next file of the same bag instead of refusing.',
+            read_only=True))
         self.declare_parameter('topics', topic_specs(), ParameterDescriptor(
             description='Topics to record, each "/name:pkg/msg/Type". Default: every topic '
                         'of the finger graph (finger_bringup.recorder.GRAPH_TOPICS).',
@@ -168,11 +187,23 @@ class Recorder(Node):
                                reliability=ReliabilityPolicy.RELIABLE,
                                durability=DurabilityPolicy.VOLATILE)
 
-        self._bag = BagWriter(
-            output, chunk_size=self.get_parameter('chunk_size').value,
-            chunk_interval=self.get_parameter('chunk_interval').value,
+        options = dict(
+            chunk_size=self.get_parameter('chunk_size').value,
+            chunk_interval=self.get_parameter('chunk_interval').value, reserve=RESERVE_BYTES,
             custom_data={'recorded_by': 'finger_bringup recorder',
                          'log_time': 'header.stamp (Clock: clock; receive time if unstamped)'})
+        if self.get_parameter('resume').value:
+            self._bag, report = resume_writer(output, **options)
+            if report is not None:
+                self.get_logger().info(
+                    f'resuming bag {self._bag.path}: {report.messages} messages in '
+                    f'{", ".join(report.files)} (rebuilt: {", ".join(report.rebuilt) or "none"}'
+                    f'; reading stopped at: {report.stopped_at}); writing {self._bag.file_name}')
+        else:
+            self._bag = BagWriter(output, **options)
+        self.disk_full: BagFullError | None = None
+        self._publishers: dict[str, dict[str, int]] = {}
+        self._next_publishers = 0.0
         self._topics = list(topics.items())
         self._channels: list[int | None] = [None] * len(self._topics)
         self._max_delay_ns = 0  # longest a message waited in the queue before being taken
@@ -216,17 +247,52 @@ class Recorder(Node):
         """Create the topic's MCAP channel, with the QoS its publishers offer right now."""
         name, msgtype = self._topics[slot]
         profiles, hashes = [], set()
-        try:
-            for info in self.get_publishers_info_by_topic(name):
-                profiles.append(offered_qos(info.qos_profile))
-                if info.topic_type_hash.version == 1:
-                    hashes.add('RIHS01_' + info.topic_type_hash.value.hex())
-        except Exception as exc:  # noqa: BLE001 - graph query failing must not stop recording
-            self.get_logger().warning(f'{name}: could not query publishers: {exc}')
+        infos = self._publishers_of(name, warn=True) or []
+        for info in infos:
+            profiles.append(offered_qos(info.qos_profile))
+            if info.topic_type_hash.version == 1:
+                hashes.add('RIHS01_' + info.topic_type_hash.value.hex())
         type_hash = hashes.pop() if len(hashes) == 1 else type_description_hash_or_empty(msgtype)
         self._channels[slot] = self._bag.add_topic(
             name, msgtype, offered_qos_profiles=profiles, type_description_hash=type_hash)
+        if self._note_publishers(name, infos):
+            self._bag.record_publishers(self._publishers)
         return self._channels[slot]
+
+    def _publishers_of(self, name: str, warn: bool = False) -> list | None:
+        """The graph's publisher endpoints on ``name`` (None if the query failed)."""
+        try:
+            return self.get_publishers_info_by_topic(name)
+        except Exception as exc:  # noqa: BLE001 - graph query failing must not stop recording
+            if warn:
+                self.get_logger().warning(f'{name}: could not query publishers: {exc}')
+            return None
+
+    def _note_publishers(self, name: str, infos) -> bool:
+        """Add the nodes of ``infos`` (and how many endpoints each has at once) to the
+        topic's record; True if the record changed."""
+        now = Counter(
+            (info.node_namespace.rstrip('/') + '/' + info.node_name) for info in infos)
+        record = self._publishers.setdefault(name, {})
+        changed = False
+        for node, n in now.items():
+            if n > record.get(node, 0):
+                record[node] = n
+                changed = True
+        return changed
+
+    def _track_publishers(self, now: float) -> None:
+        """Once a second: who publishes on every recorded topic (stored in the bag)."""
+        if now < self._next_publishers:
+            return
+        self._next_publishers = now + _PUBLISHERS_PERIOD
+        changed = False
+        for name, _ in self._topics:
+            infos = self._publishers_of(name)
+            if infos is not None:
+                changed |= self._note_publishers(name, infos)
+        if changed:
+            self._bag.record_publishers(self._publishers)
 
     # -- loop --------------------------------------------------------------------------
     def request_stop(self) -> None:
@@ -269,6 +335,7 @@ class Recorder(Node):
                 self._adapt_qos()
                 executor.spin_once(timeout_sec=0)
                 self._bag.poll()
+                self._track_publishers(now)
                 self._maybe_publish_status(now)
 
     def _adapt_qos(self) -> None:
@@ -283,10 +350,7 @@ class Recorder(Node):
         for slot, (name, _) in enumerate(self._topics):
             if self._qos_decided[slot]:
                 continue
-            try:
-                offered = [info.qos_profile for info in self.get_publishers_info_by_topic(name)]
-            except Exception:  # noqa: BLE001 - graph query failing must not stop recording
-                continue
+            offered = [info.qos_profile for info in self._publishers_of(name) or []]
             if not offered:
                 continue
             self._qos_decided[slot] = True
@@ -333,7 +397,7 @@ class Recorder(Node):
         self._last_chunks, self._last_status = stats.chunks, now
         self._publish_status('recording')
 
-    def _publish_status(self, message: str) -> None:
+    def _publish_status(self, message: str, level=DiagnosticStatus.OK) -> None:
         stats = self._bag.stats()
         values = [('output', str(self._bag.path)), ('messages', stats.messages),
                   ('durable_messages', stats.durable_messages), ('chunks', stats.chunks),
@@ -343,7 +407,7 @@ class Recorder(Node):
                   ('durable_until_ns', '' if stats.durable_until is None else stats.durable_until),
                   ('last_log_time_ns', '' if stats.last_log_time is None else stats.last_log_time)]
         values += [(f'count {name}', n) for name, n in stats.counts.items()]
-        msg = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
+        msg = DiagnosticStatus(level=level, name=self.get_fully_qualified_name(),
                                message=message, hardware_id='',
                                values=[KeyValue(key=k, value=str(v)) for k, v in values])
         try:
@@ -361,16 +425,23 @@ class Recorder(Node):
         if self._closed:
             return
         self._closed = True
+        if self.disk_full is not None:  # the bag closed itself at its last complete chunk
+            self._publish_status(str(self.disk_full), DiagnosticStatus.ERROR)
+            return
         try:
             drained = self._drain()
         except Exception as exc:  # noqa: BLE001 - finalize what we have regardless
             drained = 0
             self.get_logger().warning(f'could not take the queued messages: {exc}')
-        for slot, channel in enumerate(self._channels):
-            if channel is None:  # never published: listed with 0 messages
-                self._open_channel(slot)
         try:
+            for slot, channel in enumerate(self._channels):
+                if channel is None:  # never published: listed with 0 messages
+                    self._open_channel(slot)
             metadata = self._bag.close()
+        except BagFullError as exc:
+            self.disk_full = exc
+            self._publish_status(str(exc), DiagnosticStatus.ERROR)
+            return
         except Exception as exc:  # noqa: BLE001 - e.g. disk full: say how to get the data back
             self.get_logger().error(
                 f'could not finalize bag {self._bag.path}: {exc}; the completed chunks are on '
@@ -394,23 +465,34 @@ def main(args=None) -> int:
     previous = {sig: signal.signal(sig, lambda *_: stop.set())
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
+    status = 0
     try:
         node = Recorder(stop_event=stop)
         node.spin()
-        return 0
-    except (ConfigError, BagExistsError, ParameterException, InvalidTopicNameException) as exc:
+    except BagFullError as exc:  # the bag closed itself at its last complete chunk
+        if node is None:
+            print(f'[ERROR] [recorder]: {exc}; exit status {EXIT_DISK_FULL}', file=sys.stderr,
+                  flush=True)
+            status = EXIT_DISK_FULL
+        else:
+            node.disk_full = exc
+    except (ConfigError, BagError, ParameterException, InvalidTopicNameException) as exc:
         print(f'[ERROR] [recorder]: {exc}', file=sys.stderr, flush=True)
-        return 2
+        status = 2
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        pass
     finally:
         if node is not None:
             node.close()
+            if node.disk_full is not None:
+                print(f'[ERROR] [recorder]: {node.disk_full}; exit status {EXIT_DISK_FULL}',
+                      file=sys.stderr, flush=True)
+                status = EXIT_DISK_FULL
             node.destroy_node()
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-
+    return status
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -17,8 +17,8 @@ import yaml
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
 
-from .errors import BagError, BagExistsError
-from .mcap_file import DEFAULT_CHUNK_SIZE
+from .errors import BagError, BagExistsError, BagFullError
+from .mcap_file import DEFAULT_CHUNK_SIZE, DISK_FULL_ERRNOS
 from .metadata import (PUBLISHERS_KEY, RECOVERED_FROM_KEY, RECOVERY_STOPPED_KEY, bag_metadata,
                        combine_metadata, gap_record, parse_qos_profiles, write_metadata_yaml)
 from .scan import mcap_files_on_disk, mcap_summary, scan_records, topic_time_ranges
@@ -46,8 +46,6 @@ def _rewrite(src: Path, out_dir: Path, suffix: str, chunk_size: int) -> tuple[di
 
     Returns (the file's metadata, chunks, where reading stopped, end of the intact prefix).
     """
-    out = BagWriter(out_dir, chunk_size=chunk_size, _file_name=src.name, _new_dir=False,
-                    _write_suffix=suffix)
     schemas: dict[int, Schema] = {}
     channel_ids: dict[int, int] = {}
     pending: dict[int, Channel] = {}
@@ -85,7 +83,11 @@ def _rewrite(src: Path, out_dir: Path, suffix: str, chunk_size: int) -> tuple[di
             out._mcap.add_metadata(record.name, dict(record.metadata))
             publishers = record.metadata.get(PUBLISHERS_KEY, publishers)
 
+    target = out_dir / (src.name + suffix)
+    out = None
     try:
+        out = BagWriter(out_dir, chunk_size=chunk_size, _file_name=src.name, _new_dir=False,
+                        _write_suffix=suffix)
         for item in scan_records(src):
             if not isinstance(item, tuple):
                 visit(item)
@@ -100,9 +102,15 @@ def _rewrite(src: Path, out_dir: Path, suffix: str, chunk_size: int) -> tuple[di
         if publishers:
             out.custom_data[PUBLISHERS_KEY] = publishers
         metadata = out.close(write_metadata=False)
-    except BaseException:
-        out.abort()
-        (out_dir / (src.name + suffix)).unlink(missing_ok=True)
+    except BaseException as exc:
+        if out is not None:
+            out.abort()
+        target.unlink(missing_ok=True)
+        if isinstance(exc, OSError) and exc.errno in DISK_FULL_ERRNOS or \
+                isinstance(exc, BagFullError):
+            raise BagError(f'{out_dir}: no space to write the recovered {src.name} '
+                           f'({shutil.disk_usage(out_dir).free} B free); recover with '
+                           '--output DIR on another disk') from None
         raise
     return metadata, chunks, stopped, good_end
 

@@ -319,6 +319,7 @@ class BagWriter:
         complete chunk with the reserved space and raise BagFullError."""
         if exc.errno not in DISK_FULL_ERRNOS or self._closed:
             raise exc
+        free = self._free_bytes()  # before the reserve is given back
         end, stats, first, last, topics = self._durable
         self._mcap.rollback(stats, end)
         self._file.truncate(end)
@@ -336,12 +337,11 @@ class BagWriter:
             self._file.truncate(end)
             self._file.close()
             self._closed = True
-        free = self._free_bytes()
         state = ('closed at its last complete chunk' if finalized else
                  'cut at its last complete chunk, not finalized (no space for the summary: '
                  f'python -m finger_bringup.bag recover {self.path} --output DIR)')
         raise BagFullError(
-            f'bag {self.path}: disk full ({os.strerror(exc.errno)}), {free} B free; {state}, '
+            f'bag {self.path}: disk full ({os.strerror(exc.errno)}, {free} B free); {state}, '
             f'{self._messages} messages up to log time {(self._last or 0) / 1e9:.3f} s',
             free_bytes=free, finalized=finalized, messages=self._messages) from None
 
