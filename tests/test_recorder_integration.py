@@ -134,6 +134,10 @@ def publisher_main(argv) -> int:
     parser.add_argument('--rate', type=float, default=1000.0)
     parser.add_argument('--topics', default=','.join(GRAPH_TOPICS),
                         help='comma-separated subset of the graph topics')
+    parser.add_argument('--node-name', default='', help='default: recorder_test_publisher_PID')
+    parser.add_argument('--ack-timeout', type=float, default=30.0,
+                        help='s to wait for every matched reader to acknowledge at the end (a '
+                             'killed reader is matched until its lease expires)')
     args = parser.parse_args(argv)
 
     import rclpy
@@ -143,7 +147,7 @@ def publisher_main(argv) -> int:
     stop = {'flag': False}
     signal.signal(signal.SIGUSR1, lambda *_: stop.update(flag=True))
     rclpy.init()
-    node = rclpy.create_node(f'recorder_test_publisher_{os.getpid()}')
+    node = rclpy.create_node(args.node_name or f'recorder_test_publisher_{os.getpid()}')
     qos = QoSProfile(depth=PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
     pubs = {}
     for topic in args.topics.split(','):
@@ -181,7 +185,8 @@ def publisher_main(argv) -> int:
         if k % 100 == 0:
             print(f'progress {k}', flush=True)
     elapsed = time.perf_counter() - start
-    acked = all(p.wait_for_all_acked(Duration(seconds=30)) for p in pubs.values())
+    acked = all(p.wait_for_all_acked(Duration(seconds=args.ack_timeout))
+                for p in pubs.values())
     print('done ' + json.dumps({'steps': k, 'counts': counts, 'acked': acked, 'late': late,
                                 'elapsed': elapsed}), flush=True)
     # Stay until told to go, so that the recorder never sees the publishers disappear early.
@@ -281,11 +286,12 @@ def publisher_groups() -> list[list[str]]:
 class Publishers:
     """The publisher processes; together they publish every topic of GRAPH_TOPICS."""
 
-    def __init__(self, env, tmp_path: Path, steps: int):
+    def __init__(self, env, tmp_path: Path, steps: int, groups=None, args=()):
         self.procs = [
             Proc([sys.executable, os.path.abspath(__file__), '--publish', '--steps', str(steps),
-                  '--topics', ','.join(group)], env, tmp_path / f'publisher{i}.log', stdin=True)
-            for i, group in enumerate(publisher_groups())]
+                  '--topics', ','.join(group), *args], env, tmp_path / f'publisher{i}.log',
+                 stdin=True)
+            for i, group in enumerate(groups or publisher_groups())]
 
     def wait_ready(self, timeout: float = 90) -> None:
         for proc in self.procs:

@@ -32,12 +32,12 @@ The nodes publishing on each topic (name and namespace) are stored in the bag
 Progress is published on ``~/status`` (diagnostic_msgs/DiagnosticStatus) after every
 completed chunk and at least once a second: messages written, how many of them are in
 completed chunks (``durable_messages``: what a crash now would keep), chunks, bytes,
-wake-ups, CPU seconds, the longest queueing delay and the per-topic counts (``count /topic``).
+wake-ups, CPU seconds, the longest queueing delay, the per-topic counts (``count /topic``)
+and the publishing nodes (``publishers /topic``: ``/node xN``, N endpoints at once at most).
 See docs/recording.md.
 """
 from __future__ import annotations
 
-import importlib
 import signal
 from collections import Counter
 import sys
@@ -54,31 +54,12 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from finger_bringup.bag import (DEFAULT_CHUNK_SIZE, INFINITE_NS, BagError, BagFullError,
-                                BagWriter, qos_profile_dict, resume_writer,
-                                type_description_hash_or_empty)
+from finger_bringup.bag import (DEFAULT_CHUNK_SIZE, BagError, BagFullError, BagWriter,
+                                resume_writer, type_description_hash_or_empty)
 from finger_bringup.bag.writer import RESERVE_BYTES
+from finger_bringup.recorder_topics import (GRAPH_TOPICS, message_class,  # noqa: F401
+                                            offered_qos, parse_topic_specs, topic_specs)
 from finger_core.errors import ConfigError
-
-#: Every topic of the graph and its type: the recorder's default ``topics``. The graph
-#: runner imports this; names and types are fixed by the nodes that publish them (README,
-#: "Topics"). Left out: /ik_solver/status and /hand_sim_node/missed_periods (no stamp: they
-#: would be logged at wall-clock time among sim-time stamps) and the /loop_ready handshake.
-GRAPH_TOPICS: dict[str, str] = {
-    '/clock': 'rosgraph_msgs/msg/Clock',
-    '/joint_states': 'sensor_msgs/msg/JointState',
-    '/fingertip_wrench': 'geometry_msgs/msg/WrenchStamped',
-    '/tendon_states': 'sensor_msgs/msg/JointState',
-    '/environment_pose': 'geometry_msgs/msg/PoseStamped',
-    '/tendon_commands': 'sensor_msgs/msg/JointState',
-    '/fingertip_reference': 'geometry_msgs/msg/PointStamped',
-    '/fingertip_desired': 'geometry_msgs/msg/PointStamped',
-    '/joint_desired': 'sensor_msgs/msg/JointState',
-    '/joint_reference': 'sensor_msgs/msg/JointState',
-    '/impedance_controller/adaptive_state': 'sensor_msgs/msg/JointState',
-    '/desired_wrench': 'geometry_msgs/msg/WrenchStamped',
-    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-}
 
 DEFAULT_QOS_DEPTH = 1000
 _WAIT_TIMEOUT_NS = 10_000_000  # longest wait for data before looking at every queue anyway
@@ -91,55 +72,6 @@ _STATUS_PERIOD = 1.0
 _PUBLISHERS_PERIOD = 1.0  # s between looks at who publishes on the recorded topics
 #: Exit status: the disk filled up; the bag was closed at its last complete chunk.
 EXIT_DISK_FULL = 3
-
-
-def topic_specs(topics: dict[str, str] = GRAPH_TOPICS) -> list[str]:
-    """``{name: type}`` -> the ``topics`` parameter value ``['name:type', ...]``."""
-    return [f'{name}:{msgtype}' for name, msgtype in topics.items()]
-
-
-def parse_topic_specs(specs) -> dict[str, str]:
-    """``['name:type', ...]`` -> ``{name: type}``; ConfigError('topics', ...) if malformed."""
-    topics: dict[str, str] = {}
-    for spec in specs:
-        name, sep, msgtype = str(spec).partition(':')
-        name, msgtype = name.strip(), msgtype.strip()
-        parts = msgtype.split('/')
-        if not sep or not name.startswith('/') or len(parts) != 3 or parts[1] != 'msg' \
-                or not all(parts):
-            raise ConfigError('topics', f'{spec!r} is not "/topic_name:pkg/msg/Type"')
-        if name in topics:
-            raise ConfigError('topics', f'{name} is listed twice')
-        topics[name] = msgtype
-    if not topics:
-        raise ConfigError('topics', 'no topic to record')
-    return topics
-
-
-def message_class(msgtype: str):
-    """The Python class of ``pkg/msg/Type`` (ConfigError naming the type if missing)."""
-    package, _, name = msgtype.split('/')
-    try:
-        return getattr(importlib.import_module(f'{package}.msg'), name)
-    except (ImportError, AttributeError):
-        raise ConfigError('topics', f'message type {msgtype} is not installed') from None
-
-
-def _duration_ns(duration) -> int:
-    ns = int(duration.nanoseconds)
-    return INFINITE_NS if ns < 0 or ns > INFINITE_NS else ns
-
-
-def offered_qos(profile) -> dict:
-    """An rclpy QoSProfile (as graph discovery reports it) -> rosbag2 v9 mapping."""
-    return qos_profile_dict(
-        history=profile.history.name.lower(), depth=profile.depth,
-        reliability=profile.reliability.name.lower(),
-        durability=profile.durability.name.lower(),
-        deadline_ns=_duration_ns(profile.deadline), lifespan_ns=_duration_ns(profile.lifespan),
-        liveliness=profile.liveliness.name.lower(),
-        liveliness_lease_duration_ns=_duration_ns(profile.liveliness_lease_duration),
-        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
 
 
 class Recorder(Node):
@@ -202,7 +134,7 @@ class Recorder(Node):
         else:
             self._bag = BagWriter(output, **options)
         self.disk_full: BagFullError | None = None
-        self._publishers: dict[str, dict[str, int]] = {}
+        self._publisher_nodes: dict[str, dict[str, int]] = {}
         self._next_publishers = 0.0
         self._topics = list(topics.items())
         self._channels: list[int | None] = [None] * len(self._topics)
@@ -256,7 +188,7 @@ class Recorder(Node):
         self._channels[slot] = self._bag.add_topic(
             name, msgtype, offered_qos_profiles=profiles, type_description_hash=type_hash)
         if self._note_publishers(name, infos):
-            self._bag.record_publishers(self._publishers)
+            self._bag.record_publishers(self._publisher_nodes)
         return self._channels[slot]
 
     def _publishers_of(self, name: str, warn: bool = False) -> list | None:
@@ -273,7 +205,7 @@ class Recorder(Node):
         topic's record; True if the record changed."""
         now = Counter(
             (info.node_namespace.rstrip('/') + '/' + info.node_name) for info in infos)
-        record = self._publishers.setdefault(name, {})
+        record = self._publisher_nodes.setdefault(name, {})
         changed = False
         for node, n in now.items():
             if n > record.get(node, 0):
@@ -292,7 +224,7 @@ class Recorder(Node):
             if infos is not None:
                 changed |= self._note_publishers(name, infos)
         if changed:
-            self._bag.record_publishers(self._publishers)
+            self._bag.record_publishers(self._publisher_nodes)
 
     # -- loop --------------------------------------------------------------------------
     def request_stop(self) -> None:
@@ -407,6 +339,9 @@ class Recorder(Node):
                   ('durable_until_ns', '' if stats.durable_until is None else stats.durable_until),
                   ('last_log_time_ns', '' if stats.last_log_time is None else stats.last_log_time)]
         values += [(f'count {name}', n) for name, n in stats.counts.items()]
+        values += [(f'publishers {name}', ', '.join(f'{node} x{n}' for node, n in
+                                                    sorted(nodes.items())))
+                   for name, nodes in self._publisher_nodes.items()]
         msg = DiagnosticStatus(level=level, name=self.get_fully_qualified_name(),
                                message=message, hardware_id='',
                                values=[KeyValue(key=k, value=str(v)) for k, v in values])
