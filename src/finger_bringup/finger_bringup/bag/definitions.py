@@ -14,8 +14,9 @@ import struct
 import sys
 from pathlib import Path
 
-from .errors import BagError
 from finger_ros.stamps import sec_nanosec_to_ns
+
+from .errors import BagError
 
 #: Separator between the definitions of a type and of its dependencies (rosbag2, MCAP spec).
 DEFINITION_SEPARATOR = '=' * 80 + '\n'
