@@ -1,0 +1,143 @@
+"""Benchmarks of issue 7: every figure printed next to a baseline measured in the same run.
+
+    python -m finger_bringup.bench                 # everything (~6-8 min), rewrites BENCHMARKS.md
+    python -m finger_bringup.bench --quick         # short runs, for a first look (~2 min)
+    python -m finger_bringup.bench --sections embedded,ik --no-write
+
+Sections (``--sections``):
+
+* ``embedded``: real-time factor of the full stack (physics, adaptive impedance, IK, tendon
+  controller, time series) on ``contact_10k``, cost per control step next to bare MuJoCo
+  stepping of the same model replaying the same spool commands, the per-component split and
+  the cProfile top list.
+* ``ik``: time per solve of the fast (Newton) path and of the scipy path on the same
+  targets (the run's Xr sequence and random reachable points), with the residuals.
+* ``lockstep``: simulated steps per second of the four node processes with the recorder, at
+  lockstep delay D = 2 (the fast path) and D = 1, next to a transport-only graph of the same
+  topology, message types, QoS and receive loop (``bench relay ...`` processes that forward
+  messages and compute nothing), plus the CPU each process used during the loop.
+* ``realtime``: the graph in realtime mode (60 s at 1 kHz) with the recorder: missed
+  periods, period jitter, loop latency (state stamp -> command applied), messages lost per
+  topic, peak RSS and second-half growth of every process; the transport-only graph in
+  realtime mode as baseline.
+
+* ``soak`` (issue 8; not in the default sections: ~11 min): one long realtime run of the
+  graph with the recorder (``--soak-duration``, default 600 s of wall time, at
+  ``--soak-real-time-factor``, default 1.0) while ``--hog`` other processes (default 1) spin
+  a core each: RSS of every process at the start, middle and end and its growth (target: no
+  node grows > 10 %), missed periods, watchdog trips, and the bag's completeness (messages
+  each node published against those the recorder wrote, per topic). It rewrites its own
+  block between the ``soak:`` markers of BENCHMARKS.md and leaves the ``bench:`` block alone
+  (and a run of the other sections leaves the soak block alone).
+
+    python -m finger_bringup.bench --sections soak                 # 10 min + start-up
+    python -m finger_bringup.bench --sections soak --soak-duration 60 --no-write
+
+The machine (cores, load) is sampled during every graph run, because on a shared 2-core
+machine the other processes' load moves every figure: read a figure against its baseline.
+``python -m finger_bringup.bench relay sim|impedance|ik|tendon`` runs one transport-only
+stand-in (used by the bench itself).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+
+from ..graph_spec import project_root
+from .cases import bench_embedded, bench_ik
+from .graph_cases import bench_lockstep, bench_realtime, bench_soak
+from .markdown import SOAK_BEGIN, SOAK_END, write_markdown
+from .render import render, targets
+from .sampler import machine_info
+from .soak import log_soak, render_soak
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    ap = argparse.ArgumentParser(prog='bench', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--sections', default='embedded,ik,lockstep,realtime')
+    ap.add_argument('--quick', action='store_true', help='short runs (a first look, noisier)')
+    ap.add_argument('--embedded-duration', type=float, default=2.0)
+    ap.add_argument('--lockstep-duration', type=float, default=5.0)
+    ap.add_argument('--lockstep-repeats', type=int, default=2)
+    ap.add_argument('--realtime-duration', type=float, default=60.0)
+    ap.add_argument('--realtime-baseline-duration', type=float, default=20.0)
+    ap.add_argument('--soak-duration', type=float, default=600.0,
+                    help='soak: wall-clock seconds of the realtime run (then stopped with SIGINT)')
+    ap.add_argument('--soak-real-time-factor', type=float, default=1.0,
+                    help='soak: sim seconds per wall second (hand_sim_node real_time_factor)')
+    ap.add_argument('--hog', type=int, default=1, metavar='N',
+                    help='soak: CPU-heavy processes (a busy loop each) running during the soak')
+    ap.add_argument('--domain', type=int, default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 101)),
+                    help='ROS_DOMAIN_ID of the graph runs (default 101, or $BENCH_ROS_DOMAIN_ID)')
+    ap.add_argument('--out', default=None, help='markdown file to update (default BENCHMARKS.md at the project root)')
+    ap.add_argument('--json', default=None, help='also write every figure as JSON here')
+    ap.add_argument('--no-write', action='store_true', help='print only')
+    ns = ap.parse_args(argv)
+    if ns.quick:
+        ns.embedded_duration, ns.lockstep_duration, ns.lockstep_repeats = 1.0, 2.0, 1
+        ns.realtime_duration, ns.realtime_baseline_duration = 10.0, 5.0
+    sections = [s.strip() for s in ns.sections.split(',') if s.strip()]
+    unknown = set(sections) - {'embedded', 'ik', 'lockstep', 'realtime', 'soak'}
+    if unknown:
+        print(f'[bench] unknown sections {sorted(unknown)}', file=sys.stderr)
+        return 2
+    out_md = ns.out or os.path.join(project_root(), 'BENCHMARKS.md')
+    command = 'python -m finger_bringup.bench' + ('' if argv == [] else ' ' + ' '.join(argv))
+    say = lambda m: print(m, flush=True)  # noqa: E731
+    res: dict = {'machine': machine_info(), 'command': command}
+    say(f'[bench] {res["machine"]["cores"]} cores, load average {res["machine"]["load_average"]}; sections {sections}')
+    work = tempfile.mkdtemp(prefix='bench_')
+    if 'embedded' in sections:
+        say('[bench] 1. embedded runner ...')
+        e = res['embedded'] = bench_embedded('contact_10k', ns.embedded_duration, 5 if not ns.quick else 2, say)
+        say(f'  full stack {e["us_per_step"]} µs/step = {e["real_time_factor"]}× real time; '
+            f'baseline bare MuJoCo {e["bare_mujoco_us_per_step"]} µs/step ({e["bare_mujoco_real_time_factor"]}×): '
+            f'{e["cost_relative_to_bare"]}× its cost; split {e["split_us_per_step"]}')
+    if 'ik' in sections:
+        say('[bench] 2. IK ...')
+        ik = res['ik'] = bench_ik(3 if not ns.quick else 1, say)
+        for name, r in ik.items():
+            say(f'  {name}: newton {r["newton"]["us_per_solve"]} µs vs baseline scipy {r["scipy"]["us_per_solve"]} µs '
+                f'per solve = {r["speedup"]}× (residual max {r["newton"]["residual_max_m"]:.1e} / '
+                f'{r["scipy"]["residual_max_m"]:.1e} m)')
+    if 'lockstep' in sections:
+        say('[bench] 3. graph lockstep (four nodes + recorder vs transport-only relays) ...')
+        res['lockstep'] = bench_lockstep(ns.lockstep_duration, (2, 1), ns.lockstep_repeats, ns.domain, work, say)
+    if 'realtime' in sections:
+        say(f'[bench] 4./5. graph realtime {ns.realtime_duration} s (+ relays {ns.realtime_baseline_duration} s) ...')
+        rt = res['realtime'] = bench_realtime(ns.realtime_duration, ns.realtime_baseline_duration, ns.domain, work, say)
+        for name in ('graph', 'relay'):
+            r = rt.get(name)
+            if r and r.get('stats'):
+                s = r['stats']
+                say(f'  {name}: missed {s["missed_periods"]} of {s["periods"] + s["missed_periods"]} periods; '
+                    f'start lateness p99 {s["start_lateness"]["p99_ms"]} ms; loop latency p50/p99 '
+                    f'{s["loop_latency"]["p50_ms"]}/{s["loop_latency"]["p99_ms"]} ms; memory '
+                    + ', '.join(f'{n} {m["peak_rss_mb"]} MB' for n, m in (r.get('memory') or {}).items()))
+            elif r:
+                say(f'  {name}: failed: {r.get("error", "")[-300:]}')
+    if 'soak' in sections:
+        say(f'[bench] soak: realtime {ns.soak_duration} s at real-time factor {ns.soak_real_time_factor} '
+            f'with {ns.hog} CPU hog(s) ...')
+        soak = res['soak'] = bench_soak(ns.soak_duration, ns.soak_real_time_factor, ns.hog, ns.domain, work, say)
+        log_soak(soak, say)
+    regular = [x for x in sections if x != 'soak']
+    if regular:
+        say('[bench] targets:')
+        for t, v, ok, note in targets(res):
+            say(f'  [{"met" if ok else "NOT MET"}] {t}: {v} ({note})')
+    if ns.json:
+        with open(ns.json, 'w', encoding='utf-8') as fh:
+            json.dump(res, fh, indent=1, default=str)
+    if not ns.no_write:
+        if regular:
+            write_markdown(out_md, render(res, command))
+        if 'soak' in sections:
+            write_markdown(out_md, render_soak(res['soak'], res['machine'], command), SOAK_BEGIN, SOAK_END)
+        say(f'[bench] wrote {out_md}')
+    return 0
+

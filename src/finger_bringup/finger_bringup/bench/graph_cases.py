@@ -1,0 +1,188 @@
+"""Benchmark cases on real processes: the graph (GraphRunner: four nodes + recorder) and the
+transport-only relay graph, in lockstep and realtime, and the soak with CPU hogs."""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+from ..graph import GraphError, GraphRunner, executable_path
+from ..graph_spec import RECORDER, scenario_overrides
+from ..scenario import load_scenario
+from .logs import graph_result, read_text
+from .sampler import Sampler
+
+
+def _ros_env(domain: int) -> dict:
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: float, domain: int,
+                       work: str, log=print, real_time_factor: float = 1.0,
+                       extra_pids: dict[str, int] | None = None, sample_period: float = 0.25,
+                       wall_limit: float | None = None) -> dict:
+    """The real graph (GraphRunner: the four nodes + recorder), sampled while it runs
+    (``extra_pids``: other processes to sample too, e.g. the soak's CPU hog). With
+    ``wall_limit`` the run is stopped (SIGINT, the recorder last) after that many wall-clock
+    seconds of the loop instead of at the end of ``duration`` s of sim time."""
+    overrides = scenario_overrides(mode=mode, delay=delay, duration=duration,
+                                   real_time_factor=real_time_factor if mode == 'realtime' else None)
+    sc = load_scenario(scenario_name, overrides)
+    run_dir = tempfile.mkdtemp(prefix=f'graph_{mode}_d{delay}_', dir=work)
+    bag = os.path.join(run_dir, 'bag')
+    sampler = Sampler(dict(extra_pids or {}), period=sample_period)
+
+    class _Runner(GraphRunner):
+        def _spawn(self, spec, argv):  # sample every process from its start on
+            proc = super()._spawn(spec, argv)
+            sampler.pids[spec.name] = proc.popen.pid
+            return proc
+
+    runner = _Runner(sc, run_dir, record=bag, env=_ros_env(domain), log=lambda m: None)
+    code = 1
+    t_stop = None
+    sampler.start()
+    try:
+        try:
+            runner.start()
+        except GraphError as exc:
+            # the runner's probe can be slow to discover a busy graph: go on if the nodes run
+            log(f'  (graph runner: {exc}; supervising anyway)')
+            if runner.dead():
+                raise
+        if wall_limit is None:
+            code = runner.supervise()
+        else:
+            # counted from the start of the simulator's loop, by the stamp of its log line
+            # (the runner's probe can take long to see a busy graph)
+            sim = next(p for p in runner.procs if p.spec.name == 'hand_sim_node')
+            deadline = None
+            while (deadline is None or time.time() < deadline) and not runner.dead():
+                if deadline is None:
+                    m = re.search(r'\[(\d+\.\d+)\] \[hand_sim_node\]: starting realtime', read_text(sim.log_path))
+                    if m:
+                        deadline = float(m.group(1)) + wall_limit
+                time.sleep(0.5)
+            code = 1 if runner.dead() else 0
+            if code:
+                log(f'  {runner._death_report(runner.dead())}')
+            t_stop = time.time()
+    finally:
+        runner.stop()
+        sampler.stop()
+    logs = {p.spec.name: read_text(p.log_path) for p in runner.procs}
+    out = graph_result(code, logs, sampler, bag, kind='graph', t_stop=t_stop)
+    out['run_dir'] = run_dir
+    out['watchdog_trips'] = logs.get('hand_sim_node', '').count('ramping the spools to the pretension hold')
+    stats = out.get('stats') or {}
+    if stats.get('epoch_start') and stats.get('epoch_end'):
+        t1 = min(stats['epoch_end'], t_stop - 0.5) if t_stop else stats['epoch_end']
+        out['rss_points'] = sampler.rss_points(stats['epoch_start'], t1)
+    return out
+
+
+def run_relay_measured(mode: str, delay: int, duration: float, domain: int, work: str,
+                       log=print) -> dict:
+    """The transport-only graph: four ``bench relay`` processes + the real recorder."""
+    run_dir = tempfile.mkdtemp(prefix=f'relay_{mode}_d{delay}_', dir=work)
+    bag = os.path.join(run_dir, 'bag')
+    env = _ros_env(domain)
+    procs: dict[str, subprocess.Popen] = {}
+    paths: dict[str, str] = {}
+
+    def spawn(name, argv):
+        paths[name] = os.path.join(run_dir, f'{name}.log')
+        with open(paths[name], 'wb') as fh:
+            procs[name] = subprocess.Popen(argv, env=env, stdout=fh, stderr=subprocess.STDOUT,
+                                           start_new_session=True)
+
+    me = [sys.executable, '-m', 'finger_bringup.bench', 'relay']
+    spawn('recorder', [executable_path(RECORDER), '--ros-args', '-r', '__node:=recorder',
+                       '-p', f'output:={bag}'])
+    for role, name in (('tendon', 'tendon_controller'), ('ik', 'ik_solver'),
+                       ('impedance', 'impedance_controller')):
+        spawn(name, me + [role])
+    spawn('hand_sim_node', me + ['sim', '--mode', mode, '--delay', str(delay),
+                                 '--duration', str(duration), '--subscribers', '3'])
+    sampler = Sampler({n: p.pid for n, p in procs.items()})
+    sampler.start()
+    code = 1
+    try:
+        try:
+            code = procs['hand_sim_node'].wait(timeout=120 + 3 * duration)
+        except subprocess.TimeoutExpired:
+            code = 1
+    finally:
+        for group in ([n for n in procs if n != 'recorder'], ['recorder']):
+            for n in group:
+                if procs[n].poll() is None:
+                    procs[n].send_signal(signal.SIGINT)
+            for n in group:
+                try:
+                    procs[n].wait(15)
+                except subprocess.TimeoutExpired:
+                    os.killpg(procs[n].pid, signal.SIGKILL)
+                    procs[n].wait()
+        sampler.stop()
+    logs = {n: read_text(p) for n, p in paths.items()}
+    return graph_result(code, logs, sampler, bag, kind='relay')
+
+
+def bench_lockstep(duration: float, delays, repeats: int, domain: int, work: str, log=print) -> dict:
+    out = {'duration': duration, 'runs': []}
+    for rep in range(repeats):
+        for d in delays:
+            for kind in ('graph', 'relay'):
+                if kind == 'graph':
+                    r = run_graph_measured('contact_10k', 'lockstep', d, duration, domain, work, log)
+                else:
+                    r = run_relay_measured('lockstep', d, duration, domain, work, log)
+                r['delay'] = d
+                r['repeat'] = rep
+                s = r.get('stats') or {}
+                log(f'  lockstep {kind:5s} D={d}: {s.get("steps_per_s")} steps/s '
+                    f'(loop latency p50 {(s.get("loop_latency") or {}).get("p50_ms")} ms; '
+                    f'others used {(r.get("cpu") or {}).get("others_pct")}% CPU)')
+                out['runs'].append(r)
+    return out
+
+
+def bench_realtime(duration: float, baseline_duration: float, domain: int, work: str, log=print) -> dict:
+    g = run_graph_measured('contact_10k', 'realtime', 1, duration, domain, work, log)
+    r = run_relay_measured('realtime', 1, baseline_duration, domain, work, log) if baseline_duration > 0 else None
+    return {'graph': g, 'relay': r, 'duration': duration, 'baseline_duration': baseline_duration}
+
+
+def _hog_processes(n: int) -> list[subprocess.Popen]:
+    """``n`` CPU-heavy processes (a Python busy loop each) for the soak."""
+    return [subprocess.Popen([sys.executable, '-c', 'while True: pass'], stdin=subprocess.DEVNULL,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+            for _ in range(n)]
+
+
+def bench_soak(duration: float, real_time_factor: float, hogs: int, domain: int, work: str,
+               log=print) -> dict:
+    """Issue 8 soak: one long realtime run (+ recorder) with ``hogs`` busy-loop processes."""
+    procs = _hog_processes(hogs)
+    try:
+        # sim time long enough never to end first: the run is stopped after `duration` s of wall time
+        r = run_graph_measured('contact_10k', 'realtime', 1, 10.0 * duration * real_time_factor + 60.0,
+                               domain, work, log, real_time_factor=real_time_factor,
+                               extra_pids={f'hog{i + 1}': p.pid for i, p in enumerate(procs)},
+                               sample_period=1.0, wall_limit=duration)
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+    return {'graph': r, 'duration': duration, 'real_time_factor': real_time_factor, 'hogs': hogs}
+
+
+#: target of the soak: no node's RSS grows by more than this (%) from start to end
