@@ -28,9 +28,11 @@ def main(argv=None) -> int:
     ap.add_argument('--skip-report', action='store_true', help='graph runs only')
     ns = ap.parse_args(argv)
     from .bag_series import timeseries_from_bag
-    from .embedded import run_embedded, write_run
+    from .embedded import run_embedded
     from .graph import run_graph
-    from .report import compute_metrics, run_report
+    from .metrics import compute_metrics
+    from .report import run_report
+    from .run_dir import write_run
     from .scenario import list_scenarios, load_scenario
 
     names = ns.scenarios or list_scenarios()

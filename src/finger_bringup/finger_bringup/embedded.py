@@ -19,33 +19,24 @@ import sys
 from collections import deque
 
 import numpy as np
-import yaml
 
 from finger_core.errors import ConfigError, FingerError
 
 from .loop import CONTACT_FORCE, ControlStack, make_simulator
+from .run_dir import write_run
 from .scenario import Scenario, load_scenario
 from .timeseries import GROUPS, TimeSeries
-
-
-def record_row(ts: TimeSeries, i: int, st, out, fd):
-    a = out.imp.state
-    ts.set_row(i, k=st.k, t=st.t, theta_d=out.imp.theta_d, theta_e=st.q, theta_r=out.theta_r,
-               xd=out.imp.xd, xe=out.imp.xe, xr=out.imp.xr, fd=fd, fe=st.wrench[:3],
-               spool=st.spool, cmd=out.cmd, tension=st.tension, env=st.env_pose[:3],
-               contact=float(np.linalg.norm(st.wrench[:3]) > CONTACT_FORCE),
-               g=a.get('g', np.full(3, np.nan)), kp=a.get('kp', np.full(3, np.nan)),
-               kv=a.get('kv', np.full(3, np.nan)))
 
 
 _NAN3 = [math.nan] * 3
 
 
 def _row(st, out, fd) -> list:
-    """The values ``record_row`` stores, as one flat list in ``timeseries.GROUPS`` order.
+    """One time-series row (step k, t, theta_d, theta_e, theta_r, xd, xe, xr, fd, fe, spool, cmd,
+    tension, env, contact, g, kp, kv) as one flat list in ``timeseries.GROUPS`` order.
 
-    Plain lists are ~5x cheaper per step than 18 numpy row assignments; the floats are the
-    same (``contact`` as ``np.linalg.norm``: the square root of the dot product).
+    Plain lists are ~5x cheaper per step than 18 numpy row assignments; ``contact`` is
+    ``|Fe| > CONTACT_FORCE`` with |Fe| as the square root of the dot product.
     """
     imp, a = out.imp, out.imp.state
     fe = st.wrench[:3]
@@ -109,22 +100,6 @@ def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | Non
         sim.render(snapshot)
     _fill(ts, rows)
     return ts
-
-
-def write_run(scenario: Scenario, ts: TimeSeries, out_dir: str, metrics: dict | None = None,
-              plots: bool = True) -> dict:
-    from .report import compute_metrics, plot_run
-    os.makedirs(out_dir, exist_ok=True)
-    ts.write_csv(os.path.join(out_dir, 'timeseries.csv'))
-    m = compute_metrics(scenario, ts) if metrics is None else metrics
-    with open(os.path.join(out_dir, 'metrics.json'), 'w', encoding='utf-8') as fh:
-        json.dump(m, fh, indent=2, sort_keys=True, default=float)
-    with open(os.path.join(out_dir, 'scenario.yaml'), 'w', encoding='utf-8') as fh:
-        yaml.safe_dump({'source': scenario.source, 'raw': scenario.raw, 'parameters': scenario.params},
-                       fh, sort_keys=True)
-    if plots:
-        plot_run(scenario, ts, out_dir)
-    return m
 
 
 def main(argv=None) -> int:

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .scenario import Scenario
 from .timeseries import TimeSeries
 
 SETTLE_AFTER_CONTACT = 0.1  # s, start of the contact averaging window
@@ -147,4 +148,29 @@ def fingertip_stiffness(theta, tendon_stiffness: float, normal, surface_stiffnes
     out = {'K_x': np.linalg.inv(compliance).tolist(), 'along_normal': along}
     if surface_stiffness is not None:
         out['in_series'] = 1.0 / (1.0 / along + 1.0 / float(surface_stiffness))
+    return out
+
+
+def metrics_spec(scenario: Scenario) -> dict:
+    """The scenario file's ``metrics`` section (``kind`` defaults to contact)."""
+    spec = dict(scenario.raw.get('metrics') or {})
+    spec.setdefault('kind', 'contact')
+    return spec
+
+
+def compute_metrics(scenario: Scenario, ts: TimeSeries) -> dict:
+    """The metrics of the scenario's kind, plus (contact kinds) the finger's stiffness along n
+    at the last pose and in series with the surface."""
+    spec = metrics_spec(scenario)
+    kind = spec.pop('kind')
+    out = scenario_metrics(kind, ts, **spec)
+    out['kind'] = kind
+    if kind != 'free_space':
+        sim = scenario.sim_config
+        theta = ts['theta_e'][-1]
+        if np.all(np.isfinite(theta)):
+            k = fingertip_stiffness(theta, sim.tendons.stiffness, sim.environment.placement.normal,
+                                    sim.environment.stiffness)
+            out['fingertip_stiffness_n'] = k['along_normal']
+            out['loop_stiffness_n'] = k['in_series']
     return out
