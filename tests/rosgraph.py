@@ -1,7 +1,6 @@
 """Helpers for tests that start real node processes and watch real topics."""
 from __future__ import annotations
 
-import itertools
 import os
 import signal
 import subprocess
@@ -11,57 +10,13 @@ from contextlib import contextmanager
 
 from ament_index_python.packages import get_package_prefix
 
+# one copy of the locked test domains: the pytest plugin's (other projects use it too)
+from finger_bringup.testing import ros_env, unique_domain_id  # noqa: F401
+
 
 def executable(package: str, exe: str) -> str:
     """Where ``ros2 run <package> <exe>`` looks: <prefix of package>/lib/<package>/<exe>."""
     return os.path.join(get_package_prefix(package), 'lib', package, exe)
-
-
-_LOCK_DIR = os.path.join(os.environ.get('TMPDIR', '/tmp'), 'finger_test_domains')
-#: ids tests draw from: 1..100 (in the safe range 0..101 on Linux: above it DDS ports fall among the
-#: ephemeral ports) without 42, env.sh's default
-_IDS = [i for i in range(1, 101) if i != 42]
-_held: list = []        # (domain id, open lock file) held by this process, oldest first
-_next = itertools.count(os.getpid())
-
-
-def unique_domain_id() -> int:
-    """A ROS domain id no other test process on this machine holds (1..100, not 42).
-
-    Each call takes a fresh id and keeps an exclusive ``flock`` on
-    ``$TMPDIR/finger_test_domains/<id>.lock`` for the life of this process, so concurrent test
-    runs (other clones, CI jobs, a helper's scratch copy) never put two graphs on one domain.
-    When every id is taken, the oldest id this process holds is reused (its graph is done).
-    """
-    import fcntl
-    os.makedirs(_LOCK_DIR, exist_ok=True)
-    for _ in range(len(_IDS)):
-        domain = _IDS[next(_next) % len(_IDS)]
-        if any(d == domain for d, _f in _held):
-            continue
-        f = open(os.path.join(_LOCK_DIR, f'{domain}.lock'), 'w')
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        _held.append((domain, f))
-        return domain
-    if not _held:
-        raise RuntimeError(f'every test ROS domain id is locked by another process ({_LOCK_DIR})')
-    domain, f = _held.pop(0)
-    _held.append((domain, f))
-    return domain
-
-
-def ros_env(domain_id: int | None = None, **extra) -> dict:
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(domain_id if domain_id is not None else unique_domain_id())
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-    env['PYTHONUNBUFFERED'] = '1'
-    env.update({k: str(v) for k, v in extra.items()})
-    return env
 
 
 def wait_for(condition, timeout: float, interval: float = 0.02, spin=None, message: str = ''):

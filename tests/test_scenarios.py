@@ -2,7 +2,8 @@
 tuned adaptive controller (config/controllers/adaptive.yaml = config/impedance_controller.yaml).
 
 Runs are deterministic, so the thresholds are the acceptance numbers themselves. Each scenario
-runs once per module (``runs`` fixture); the whole file simulates ~7 s (a few seconds of CPU).
+runs once per session (the ``finger_run`` fixture of the project's pytest plugin,
+``finger_bringup.testing``, caches embedded runs); the whole file simulates ~7 s.
 Results and the reasons for the tuned gains: docs/results.md, docs/deviations.md
 "Controller tuning".
 """
@@ -12,24 +13,17 @@ import numpy as np
 import pytest
 
 from finger_bringup.embedded import run_embedded
-from finger_bringup.report import (LAWS, compute_metrics, list_variants, load_variant_scenario,
-                                   variant_overrides)
+from finger_bringup.report import LAWS, list_variants, load_variant_scenario, variant_overrides
 from finger_bringup.scenario import load_node_defaults, load_scenario
 from impedance_controller.adaptive import ADAPTIVE_GAINS, AdaptiveParams
 
 
-@pytest.fixture(scope='module')
-def runs():
-    """``runs(scenario, variant='adaptive') -> (Scenario, TimeSeries, metrics)``, cached."""
-    cache = {}
-
+@pytest.fixture
+def runs(finger_run):
+    """``runs(scenario, variant='adaptive') -> (Scenario, TimeSeries, metrics)`` (embedded)."""
     def get(name: str, variant: str = 'adaptive'):
-        key = (name, variant)
-        if key not in cache:
-            scenario = load_variant_scenario(name, variant)
-            ts = run_embedded(scenario)
-            cache[key] = (scenario, ts, compute_metrics(scenario, ts))
-        return cache[key]
+        run = finger_run(name, variant=variant)
+        return run.scenario, run.timeseries, run.metrics
     return get
 
 

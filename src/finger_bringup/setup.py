@@ -30,5 +30,7 @@ setup(
             'monitor = finger_bringup.monitor:main',
             'report = finger_bringup.report:main',
         ],
+        # the finger_run fixture for this project's tests and other projects' (docs/architecture.md)
+        'pytest11': ['finger_bringup = finger_bringup.testing'],
     },
 )

@@ -15,6 +15,7 @@ Written as CSV with 17 significant digits, so a file round-trips to the bit.
 from __future__ import annotations
 
 import csv
+import hashlib
 import os
 
 import numpy as np
@@ -84,3 +85,13 @@ class TimeSeries:
     def equal_bits(self, other: 'TimeSeries') -> bool:
         a, b = self.to_matrix(), other.to_matrix()
         return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+    def sha256(self) -> str:
+        """Hex SHA-256 of every column, to the bit: for each column name in sorted order, the
+        name (UTF-8) then the column's float64 bytes (C order). Pinned per scenario by
+        tests/test_scenario_hashes.py (a behaviour change moves it)."""
+        h = hashlib.sha256()
+        for name in sorted(self.data):
+            h.update(name.encode())
+            h.update(np.ascontiguousarray(self.data[name], dtype=np.float64).tobytes())
+        return h.hexdigest()
