@@ -215,6 +215,23 @@ def markdown_table(results: dict) -> str:
     return '\n'.join(lines)
 
 
+def scenario_labels(entries) -> dict[str, str]:
+    """``{entry: label}`` for ``--scenarios`` entries (names of config/scenarios or paths to
+    scenario files): the label, the scenario's ``name`` (else the file's stem), names the
+    report's table and the run directory ``<out>/<label>/``. Two entries with one label are
+    refused (ConfigError naming ``--scenarios``), as is a path that is not a scenario file."""
+    labels: dict[str, str] = {}
+    for entry in entries:
+        if os.path.isdir(entry):
+            raise ConfigError('--scenarios', 'expected a scenario name or a scenario file, got a directory', entry)
+        label = load_scenario(entry).name
+        if label in labels.values():
+            other = next(e for e, lab in labels.items() if lab == label)
+            raise ConfigError('--scenarios', f'{other!r} and {entry!r} are both scenario {label!r}', entry)
+        labels[entry] = label
+    return labels
+
+
 def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = True,
                progress: bool = True, log=print, overrides: dict | None = None) -> dict:
     """Run every scenario (default: all of config/scenarios) with every controller variant
@@ -229,13 +246,14 @@ def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = Tru
         found = list_scenarios()
         scenarios = [n for n in PAPER_ORDER if n in found] + [n for n in found if n not in PAPER_ORDER]
     per_variant = {c: deep_merge(variant_overrides(c), overrides or {}) for c in controllers}
+    labels = scenario_labels(scenarios)
     results: dict = {}
-    for name in scenarios:
+    for entry, name in labels.items():
         results[name] = {}
         series = {}
         scenario = None
         for ctrl in controllers:
-            scenario = load_scenario(name, per_variant[ctrl])
+            scenario = load_scenario(entry, per_variant[ctrl])
             run_dir = os.path.join(out_dir, name, ctrl)
             os.makedirs(run_dir, exist_ok=True)
             snap = os.path.join(run_dir, 'snapshot.png') if plots and ctrl == controllers[0] else None
@@ -266,7 +284,8 @@ def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = Tru
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='report', description=__doc__.split('\n\n')[0])
     ap.add_argument('--out', default=os.path.join('runs', 'report'))
-    ap.add_argument('--scenarios', nargs='*', default=None)
+    ap.add_argument('--scenarios', nargs='*', default=None,
+                    help='scenario names (config/scenarios/<name>.yaml) or paths to scenario files')
     ap.add_argument('--controllers', nargs='*', default=None,
                     help='controller variants (config/controllers/<name>.yaml); default: all')
     ap.add_argument('--no-plots', action='store_true')
