@@ -28,10 +28,15 @@ Sections (``--sections``):
   node grows > 10 %), missed periods, watchdog trips, and the bag's completeness (messages
   each node published against those the recorder wrote, per topic). It rewrites its own
   block between the ``soak:`` markers of BENCHMARKS.md and leaves the ``bench:`` block alone
-  (and a run of the other sections leaves the soak block alone).
+  (and a run of the other sections leaves the soak block alone). With
+  ``--soak-kill-recorder-at S`` (issue 14) the recorder is SIGKILLed S wall seconds into the
+  loop; the runner restarts it (``resume:=true``) into the next file of the same bag, whose
+  metadata reports the gap; the soak reports the kill, the restart, each gap and the
+  messages lost outside the gap(s), per topic.
 
     python -m finger_bringup.bench --sections soak                 # 10 min + start-up
     python -m finger_bringup.bench --sections soak --soak-duration 60 --no-write
+    python -m finger_bringup.bench --sections soak --soak-kill-recorder-at 300
 
 The machine (cores, load) is sampled during every graph run, because on a shared 2-core
 machine the other processes' load moves every figure: read a figure against its baseline.
@@ -69,6 +74,10 @@ def main(argv=None) -> int:
                     help='soak: wall-clock seconds of the realtime run (then stopped with SIGINT)')
     ap.add_argument('--soak-real-time-factor', type=float, default=1.0,
                     help='soak: sim seconds per wall second (hand_sim_node real_time_factor)')
+    ap.add_argument('--soak-kill-recorder-at', type=float, default=None, metavar='SECONDS',
+                    help='soak: SIGKILL the recorder this many wall seconds into the loop; the runner restarts '
+                         'it into the next file of the same bag, and the soak reports the gap and the messages '
+                         'lost outside it (issue 14)')
     ap.add_argument('--hog', type=int, default=1, metavar='N',
                     help='soak: CPU-heavy processes (a busy loop each) running during the soak')
     ap.add_argument('--domain', type=int, default=int(os.environ.get('BENCH_ROS_DOMAIN_ID', 101)),
@@ -123,7 +132,8 @@ def main(argv=None) -> int:
     if 'soak' in sections:
         say(f'[bench] soak: realtime {ns.soak_duration} s at real-time factor {ns.soak_real_time_factor} '
             f'with {ns.hog} CPU hog(s) ...')
-        soak = res['soak'] = bench_soak(ns.soak_duration, ns.soak_real_time_factor, ns.hog, ns.domain, work, say)
+        soak = res['soak'] = bench_soak(ns.soak_duration, ns.soak_real_time_factor, ns.hog, ns.domain, work, say,
+                                        kill_recorder_at=ns.soak_kill_recorder_at)
         log_soak(soak, say)
     regular = [x for x in sections if x != 'soak']
     if regular:

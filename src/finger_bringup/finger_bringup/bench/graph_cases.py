@@ -8,12 +8,13 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 from ..graph import GraphError, GraphRunner, executable_path
 from ..graph_spec import RECORDER, scenario_overrides
 from ..scenario import load_scenario
-from .logs import graph_result, read_text
+from .logs import bag_gaps, graph_result, lost_outside_gaps, read_text
 from .sampler import Sampler
 
 
@@ -25,30 +26,78 @@ def _ros_env(domain: int) -> dict:
     return env
 
 
+class _WallEvents(threading.Thread):
+    """Wall-clock events of a run, counted from the start of the simulator's loop (the stamp of
+    its 'starting realtime' log line: the runner's probe can take long to see a busy graph):
+    SIGKILL the recorder ``kill_recorder_at`` s in (the runner restarts it), SIGINT the
+    simulator ``stop_at`` s in (the runner's supervise() then sees the scenario end)."""
+
+    def __init__(self, runner, stop_at: float | None, kill_recorder_at: float | None):
+        super().__init__(daemon=True)
+        self.runner, self.stop_at, self.kill_at = runner, stop_at, kill_recorder_at
+        self.t0 = self.t_stop = self.killed = None
+        self._halt = threading.Event()
+
+    def _proc(self, name):
+        return next((p for p in list(self.runner.procs) if p.spec.name == name and p.popen.poll() is None), None)
+
+    def run(self):
+        sim = self._proc('hand_sim_node')
+        while sim is not None and not self._halt.is_set():
+            if self.t0 is None:
+                m = re.search(r'\[(\d+\.\d+)\] \[hand_sim_node\]: starting realtime', read_text(sim.log_path))
+                self.t0 = float(m.group(1)) if m else None
+            else:
+                now = time.time()
+                rec = self._proc(RECORDER.name)
+                if self.kill_at is not None and self.killed is None and rec and now >= self.t0 + self.kill_at:
+                    os.kill(rec.popen.pid, signal.SIGKILL)
+                    self.killed = {'epoch': now, 'pid': rec.popen.pid, 'after_s': round(now - self.t0, 3)}
+                if self.stop_at is not None and now >= self.t0 + self.stop_at:
+                    self.t_stop = now
+                    sim.popen.send_signal(signal.SIGINT)
+                    return
+            self._halt.wait(0.1)
+
+    def cancel(self):
+        self._halt.set()
+        self.join(2.0)
+
+
 def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: float, domain: int,
                        work: str, log=print, real_time_factor: float = 1.0,
                        extra_pids: dict[str, int] | None = None, sample_period: float = 0.25,
-                       wall_limit: float | None = None) -> dict:
+                       wall_limit: float | None = None, kill_recorder_at: float | None = None) -> dict:
     """The real graph (GraphRunner: the four nodes + recorder), sampled while it runs
     (``extra_pids``: other processes to sample too, e.g. the soak's CPU hog). With
-    ``wall_limit`` the run is stopped (SIGINT, the recorder last) after that many wall-clock
-    seconds of the loop instead of at the end of ``duration`` s of sim time."""
+    ``wall_limit`` the run is stopped (SIGINT to the simulator, then the others, the recorder
+    last) after that many wall-clock seconds of the loop instead of at the end of
+    ``duration`` s of sim time. With ``kill_recorder_at`` the recorder is SIGKILLed that many
+    seconds into the loop and the runner restarts it (into the next file of the same bag)."""
     overrides = scenario_overrides(mode=mode, delay=delay, duration=duration,
                                    real_time_factor=real_time_factor if mode == 'realtime' else None)
     sc = load_scenario(scenario_name, overrides)
     run_dir = tempfile.mkdtemp(prefix=f'graph_{mode}_d{delay}_', dir=work)
     bag = os.path.join(run_dir, 'bag')
     sampler = Sampler(dict(extra_pids or {}), period=sample_period)
+    spawns: list[dict] = []
+    runner_log: list[str] = []
 
     class _Runner(GraphRunner):
         def _spawn(self, spec, argv):  # sample every process from its start on
             proc = super()._spawn(spec, argv)
             sampler.pids[spec.name] = proc.popen.pid
+            spawns.append({'node': spec.name, 'epoch': time.time(), 'pid': proc.popen.pid})
             return proc
 
-    runner = _Runner(sc, run_dir, record=bag, env=_ros_env(domain), log=lambda m: None)
+    def runner_says(line):
+        runner_log.append(line)
+        if 'ERROR' in line or 'WARNING' in line:
+            log('  ' + line.splitlines()[0])
+
+    runner = _Runner(sc, run_dir, record=bag, env=_ros_env(domain), log=runner_says)
     code = 1
-    t_stop = None
+    events = None
     sampler.start()
     try:
         try:
@@ -58,30 +107,30 @@ def run_graph_measured(scenario_name: str, mode: str, delay: int, duration: floa
             log(f'  (graph runner: {exc}; supervising anyway)')
             if runner.dead():
                 raise
-        if wall_limit is None:
-            code = runner.supervise()
-        else:
-            # counted from the start of the simulator's loop, by the stamp of its log line
-            # (the runner's probe can take long to see a busy graph)
-            sim = next(p for p in runner.procs if p.spec.name == 'hand_sim_node')
-            deadline = None
-            while (deadline is None or time.time() < deadline) and not runner.dead():
-                if deadline is None:
-                    m = re.search(r'\[(\d+\.\d+)\] \[hand_sim_node\]: starting realtime', read_text(sim.log_path))
-                    if m:
-                        deadline = float(m.group(1)) + wall_limit
-                time.sleep(0.5)
-            code = 1 if runner.dead() else 0
-            if code:
-                log(f'  {runner._death_report(runner.dead())}')
-            t_stop = time.time()
+        if wall_limit is not None or kill_recorder_at is not None:
+            events = _WallEvents(runner, wall_limit, kill_recorder_at)
+            events.start()
+        code = runner.supervise()
     finally:
+        if events is not None:
+            events.cancel()
         runner.stop()
         sampler.stop()
+    t_stop = events.t_stop if events is not None else None
     logs = {p.spec.name: read_text(p.log_path) for p in runner.procs}
     out = graph_result(code, logs, sampler, bag, kind='graph', t_stop=t_stop)
     out['run_dir'] = run_dir
+    out['runner_log'] = runner_log
     out['watchdog_trips'] = logs.get('hand_sim_node', '').count('ramping the spools to the pretension hold')
+    if kill_recorder_at is not None:
+        restarts = [s for s in spawns if s['node'] == RECORDER.name][1:]
+        out['recorder_kill'] = {'requested_after_s': kill_recorder_at, 'killed': events.killed,
+                                'restarts': restarts,
+                                'restart_delay_s': round(restarts[0]['epoch'] - events.killed['epoch'], 3)
+                                if restarts and events.killed else None}
+        out['gaps'] = bag_gaps(bag)
+        out['lost_outside_gaps'] = lost_outside_gaps(out.get('lost_before_recorder'), out['gaps'],
+                                                     round(sc.control_dt * 1e9))
     stats = out.get('stats') or {}
     if stats.get('epoch_start') and stats.get('epoch_end'):
         t1 = min(stats['epoch_end'], t_stop - 0.5) if t_stop else stats['epoch_end']
@@ -169,20 +218,23 @@ def _hog_processes(n: int) -> list[subprocess.Popen]:
 
 
 def bench_soak(duration: float, real_time_factor: float, hogs: int, domain: int, work: str,
-               log=print) -> dict:
-    """Issue 8 soak: one long realtime run (+ recorder) with ``hogs`` busy-loop processes."""
+               log=print, kill_recorder_at: float | None = None) -> dict:
+    """Issue 8 soak: one long realtime run (+ recorder) with ``hogs`` busy-loop processes;
+    with ``kill_recorder_at`` (issue 14) the recorder is SIGKILLed that many wall seconds into
+    the loop and restarted by the runner."""
     procs = _hog_processes(hogs)
     try:
         # sim time long enough never to end first: the run is stopped after `duration` s of wall time
         r = run_graph_measured('contact_10k', 'realtime', 1, 10.0 * duration * real_time_factor + 60.0,
                                domain, work, log, real_time_factor=real_time_factor,
                                extra_pids={f'hog{i + 1}': p.pid for i, p in enumerate(procs)},
-                               sample_period=1.0, wall_limit=duration)
+                               sample_period=1.0, wall_limit=duration, kill_recorder_at=kill_recorder_at)
     finally:
         for p in procs:
             p.kill()
             p.wait()
-    return {'graph': r, 'duration': duration, 'real_time_factor': real_time_factor, 'hogs': hogs}
+    return {'graph': r, 'duration': duration, 'real_time_factor': real_time_factor, 'hogs': hogs,
+            'kill_recorder_at': kill_recorder_at}
 
 
 #: target of the soak: no node's RSS grows by more than this (%) from start to end

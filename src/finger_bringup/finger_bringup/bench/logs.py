@@ -83,3 +83,35 @@ def graph_result(code, logs, sampler, bag, kind, t_stop: float | None = None) ->
             '/joint_reference+/joint_states -> tendon_controller': min(ik, states) - ten,
             '/tendon_commands -> hand_sim_node': ten - stats['commands_received']}
     return out
+
+
+def bag_gaps(bag: str) -> list[dict]:
+    """The gaps a bag's metadata reports between its files (a recorder restarted into the next
+    file of the bag): ``custom_data['gaps']``, JSON ``[{"after", "before", "start_ns", "end_ns",
+    "topics": {topic: [last_ns_before, first_ns_after]}}]`` with log times = header stamps
+    (finger_bringup.bag.metadata); [] if there are none."""
+    try:
+        with open(os.path.join(bag, 'metadata.yaml'), encoding='utf-8') as fh:
+            meta = yaml.safe_load(fh)['rosbag2_bagfile_information']
+        return json.loads((meta.get('custom_data') or {}).get('gaps') or '[]')
+    except (OSError, KeyError, TypeError, ValueError):
+        return []
+
+
+def lost_outside_gaps(lost: dict[str, int] | None, gaps: list[dict], step_ns: int) -> dict[str, dict] | None:
+    """Per topic: messages missing from the bag (published minus recorded), the steps the gaps
+    span on that topic (stamps strictly between the last one before and the first one after),
+    and the messages lost outside the gaps: missing minus spanned. Each of these topics
+    carries at most one message per step, so for the simulator's topics (one per step) the
+    figure is exact; for a controller's that skipped steps inside a gap it is a lower bound."""
+    if lost is None:
+        return None
+    out = {}
+    for topic, missing in lost.items():
+        spanned = 0
+        for gap in gaps:
+            last, first = (gap.get('topics') or {}).get(topic, (None, None))
+            if last is not None and first is not None:
+                spanned += max(0, (int(first) - int(last)) // step_ns - 1)
+        out[topic] = {'missing': missing, 'gap_steps': spanned, 'lost_outside': max(0, missing - spanned)}
+    return out

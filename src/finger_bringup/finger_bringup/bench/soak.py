@@ -20,7 +20,51 @@ def soak_summary(soak: dict) -> dict:
             'missed_periods': s.get('missed_periods'), 'periods': s.get('periods'),
             'missed_fraction': s.get('missed_fraction'),
             'bag_lost': sum(max(0, v) for v in lost.values()) if lost else None,
-            'bag_complete': bool(lost) and all(v == 0 for v in lost.values())}
+            'bag_complete': bool(lost) and all(v == 0 for v in lost.values()),
+            **recorder_kill_summary(g)}
+
+
+def recorder_kill_summary(g: dict) -> dict:
+    """With a recorder kill (issue 14): was it killed and restarted, the gaps the bag reports,
+    and the messages lost outside them (total, and whether that is 0)."""
+    if 'recorder_kill' not in g:
+        return {}
+    rk, gaps, outside = g['recorder_kill'], g.get('gaps') or [], g.get('lost_outside_gaps')
+    total = sum(v['lost_outside'] for v in outside.values()) if outside else None
+    return {'recorder_killed': bool(rk.get('killed')), 'recorder_restarted': bool(rk.get('restarts')),
+            'gaps': len(gaps), 'gap_ms': [round((x['end_ns'] - x['start_ns']) / 1e6, 3) for x in gaps
+                                          if x.get('start_ns') is not None and x.get('end_ns') is not None],
+            'lost_outside_gaps': total,
+            'complete_outside_gaps': bool(outside) and bool(gaps) and total == 0}
+
+
+def render_recorder_kill(g: dict) -> list[str]:
+    """Markdown lines: the kill, the restart, each gap the bag's metadata reports, and per
+    topic the messages lost outside the gaps."""
+    rk = g.get('recorder_kill')
+    if rk is None:
+        return []
+    sm, k = recorder_kill_summary(g), rk.get('killed') or {}
+    L = ['', f'Recorder SIGKILLed {fmt(k.get("after_s"), 2)} s into the loop (pid {k.get("pid")}, requested at '
+         f'{rk["requested_after_s"]} s); restarted by the runner: {"yes" if sm["recorder_restarted"] else "**no**"}'
+         + (f' (new pid {rk["restarts"][0]["pid"]}, {rk["restart_delay_s"]} s after the kill)' if rk['restarts'] else '')
+         + f'; {sm["lost_outside_gaps"]} messages lost outside the gap(s): '
+         + ('**0 lost outside the gap**' if sm['complete_outside_gaps'] else '**not complete outside the gap**') + '.',
+         '', '| gap | after file | before file | sim time start / end (s) | width (ms) |',
+         '| --- | --- | --- | --- | --- |']
+    for i, x in enumerate(g.get('gaps') or []):
+        s0, s1 = x.get('start_ns'), x.get('end_ns')
+        L.append(f'| {i + 1} | `{x.get("after")}` | `{x.get("before")}` | '
+                 f'{fmt(None if s0 is None else s0 / 1e9, 3)} / {fmt(None if s1 is None else s1 / 1e9, 3)} | '
+                 f'{fmt(None if s0 is None or s1 is None else (s1 - s0) / 1e6, 1)} |')
+    if not g.get('gaps'):
+        L.append('| - | the bag\'s metadata reports no gap | | | |')
+    L += ['', 'Per topic: missing from the bag (published minus recorded), steps inside the gap(s), lost outside '
+          'the gap(s) (missing minus steps inside; a lower bound for a controller that skipped steps inside a gap):',
+          '', '| topic | missing | steps inside the gap(s) | lost outside the gap(s) |', '| --- | --- | --- | --- |']
+    for topic, v in sorted((g.get('lost_outside_gaps') or {}).items()):
+        L.append(f'| `{topic}` | {v["missing"]} | {v["gap_steps"]} | {v["lost_outside"]} |')
+    return L
 
 
 def render_soak(soak: dict, machine: dict, command: str) -> str:
@@ -31,8 +75,10 @@ def render_soak(soak: dict, machine: dict, command: str) -> str:
          f'{", ".join(f"{x:.2f}" for x in machine["load_average"])}. Realtime graph + recorder, '
          f'`contact_10k` for {soak["duration"]} s of wall time at real-time factor {soak["real_time_factor"]} '
          f'(wall period {(s.get("period_ns") or 0) / 1e6:.2f} ms), with {soak["hogs"]} other process(es) '
-         'spinning a core each (`python -c "while True: pass"`), stopped by SIGINT (nodes first, then the '
-         'recorder).', '']
+         'spinning a core each (`python -c "while True: pass"`), stopped by SIGINT (the simulator first, then '
+         'the controllers, then the recorder)'
+         + (f'; the recorder SIGKILLed {soak["kill_recorder_at"]} s into the loop and restarted by the runner '
+            'into the next file of the same bag' if soak.get('kill_recorder_at') is not None else '') + '.', '']
     if not s:
         L.append(f'**The run failed** (exit {g.get("exit")}): {g.get("error", "")[-600:]}')
         return '\n'.join(L)
@@ -55,7 +101,13 @@ def render_soak(soak: dict, machine: dict, command: str) -> str:
           f'| memory: no node grows > {SOAK_GROWTH_PCT:.0f} % | {"**yes**" if sm["memory_ok"] else "**no**"} '
           f'(largest node growth {fmt(sm["max_node_growth_pct"], 2)} %) |',
           f'| bag complete (every message published was recorded) | {"**yes**" if sm["bag_complete"] else "**no**"} '
-          f'({sm["bag_lost"]} lost) |', '',
+          f'({sm["bag_lost"]} lost) |']
+    if 'recorder_kill' in g:
+        L.append(f'| recorder SIGKILLed and restarted: messages lost outside the gap | '
+                 f'{"**0**" if sm["complete_outside_gaps"] else "**" + str(sm["lost_outside_gaps"]) + "**"} '
+                 f'(gap {", ".join(f"{x} ms" for x in sm["gap_ms"]) or "not reported"}) |')
+    L += render_recorder_kill(g)
+    L += ['',
           'RSS per process (MB, sampled every second):', '',
           '| process | start | middle | end | max | growth (MB) | growth (%) | growth in the second half (MB) |',
           '| --- | --- | --- | --- | --- | --- | --- | --- |']
@@ -87,3 +139,6 @@ def log_soak(soak: dict, say) -> None:
         f'watchdog trips {g.get("watchdog_trips")}; bag complete: {sm["bag_complete"]} ({sm["bag_lost"]} lost); '
         f'no node grew > {SOAK_GROWTH_PCT:.0f} %: {sm["memory_ok"]}' + ('' if g.get('stats') else
                                                                         f'; FAILED: {g.get("error", "")[-300:]}'))
+    if 'recorder_kill' in g:
+        say(f'  recorder killed: {sm["recorder_killed"]}, restarted: {sm["recorder_restarted"]}; gaps {sm["gap_ms"]} ms; '
+            f'lost outside the gap(s): {sm["lost_outside_gaps"]}')
