@@ -217,14 +217,14 @@ def markdown_table(results: dict) -> str:
 
 def scenario_labels(entries) -> dict[str, str]:
     """``{entry: label}`` for ``--scenarios`` entries (names of config/scenarios or paths to
-    scenario files): the label, the scenario's ``name`` (else the file's stem), names the
-    report's table and the run directory ``<out>/<label>/``. Two entries with one label are
+    scenario files): the label names the report's table and the run directory
+    ``<out>/<label>/``: a name as given, a file by its scenario's ``name`` (else its stem). Two entries with one label are
     refused (ConfigError naming ``--scenarios``), as is a path that is not a scenario file."""
     labels: dict[str, str] = {}
     for entry in entries:
         if os.path.isdir(entry):
             raise ConfigError('--scenarios', 'expected a scenario name or a scenario file, got a directory', entry)
-        label = load_scenario(entry).name
+        label = load_scenario(entry).name if os.path.isfile(entry) else entry
         if label in labels.values():
             other = next(e for e, lab in labels.items() if lab == label)
             raise ConfigError('--scenarios', f'{other!r} and {entry!r} are both scenario {label!r}', entry)

@@ -58,24 +58,25 @@ def targets(res: dict) -> list[tuple[str, str, bool | None, str]]:
     return rows
 
 
+def _heading(L: list, title: str) -> None:
+    """A Markdown heading with a blank line on each side."""
+    L += ['', title, '']
+
+
 def render(res: dict, command: str) -> str:
     m = res['machine']
     L = []
     L.append(f'Measured {m["date"]} with `{command}` on {m["cores"]} cores ({m["usable_cores"]} usable, '
              f'{m["cpu"] or "unknown CPU"}); load average at start {", ".join(f"{x:.2f}" for x in m["load_average"])}; '
              f'Python {m["python"]}, MuJoCo {m["mujoco"]}, numpy {m["numpy"]}.')
-    L.append('')
-    L.append('### Targets')
-    L.append('')
+    _heading(L, '### Targets')
     L.append('| target | measured | met | note |')
     L.append('| --- | --- | --- | --- |')
     for t, v, ok, note in targets(res):
         L.append(f'| {t} | {v} | {"yes" if ok else "**no**"} | {note} |')
     e = res.get('embedded')
     if e:
-        L.append('')
-        L.append('### 1. Embedded runner')
-        L.append('')
+        _heading(L, '### 1. Embedded runner')
         L.append(f'`run_embedded` of `{e["scenario"]}` for {e["sim_seconds"]} s of sim time ({e["steps"]} control '
                  f'steps of {e["substeps"]} MuJoCo sub-steps), best of {len(e["wall_s_all"]) }:')
         L.append('')
@@ -96,9 +97,7 @@ def render(res: dict, command: str) -> str:
             L.append(f'| `{t["function"]}` | {t["calls_per_step"]} | {t["self_us_per_step"]} | {t["cum_us_per_step"]} |')
     ik = res.get('ik')
     if ik:
-        L.append('')
-        L.append('### 2. IK: fast (Newton) path vs scipy path')
-        L.append('')
+        _heading(L, '### 2. IK: fast (Newton) path vs scipy path')
         L.append('| targets | newton µs/solve | scipy µs/solve | speed-up | newton residual max (m) | scipy residual max (m) | max θ difference (rad) |')
         L.append('| --- | --- | --- | --- | --- | --- | --- |')
         for name, r in ik.items():
@@ -110,9 +109,7 @@ def render(res: dict, command: str) -> str:
                  'random: reachable points drawn in the joint box).')
     ls = res.get('lockstep')
     if ls:
-        L.append('')
-        L.append(f'### 3. Graph, lockstep ({ls["duration"]} s of sim time per run, recorder on)')
-        L.append('')
+        _heading(L, f'### 3. Graph, lockstep ({ls["duration"]} s of sim time per run, recorder on)')
         L.append('| run | D | steps/s | loop latency p50 / p99 (ms) | CPU % per process (sim, impedance, ik, tendon, recorder) | CPU µs per step (ours) | other processes on the machine |')
         L.append('| --- | --- | --- | --- | --- | --- | --- |')
         order = ('hand_sim_node', 'impedance_controller', 'ik_solver', 'tendon_controller', 'recorder')
@@ -127,9 +124,7 @@ def render(res: dict, command: str) -> str:
                      f'{", ".join(fmt(pc.get(n)) for n in order)} | {per_step} | {fmt(c.get("others_pct"))} % |')
     rt = res.get('realtime')
     if rt:
-        L.append('')
-        L.append(f'### 4. Graph, realtime ({rt["duration"]} s at 1 kHz, recorder on)')
-        L.append('')
+        _heading(L, f'### 4. Graph, realtime ({rt["duration"]} s at 1 kHz, recorder on)')
         L.append('| run | periods | missed | start lateness p50 / p99 (ms) | period p50 / p99 (ms) | loop latency p50 / p99 / max (ms) | superseded commands | other processes |')
         L.append('| --- | --- | --- | --- | --- | --- | --- | --- |')
         for name, r in (('four nodes', rt['graph']), (f'**baseline**: transport-only relays ({rt["baseline_duration"]} s)', rt.get('relay'))):
@@ -157,9 +152,7 @@ def render(res: dict, command: str) -> str:
             L.append('')
             for k, v in g['lost_in_loop'].items():
                 L.append(f'- {k}: {v}')
-        L.append('')
-        L.append('### 5. Memory over the realtime run')
-        L.append('')
+        _heading(L, '### 5. Memory over the realtime run')
         L.append('| process | peak RSS (MB) | RSS at mid-run (MB) | RSS at the end (MB) | growth in the second half (MB) | baseline relay peak RSS (MB) |')
         L.append('| --- | --- | --- | --- | --- | --- |')
         base = (rt.get('relay') or {}).get('memory') or {}
