@@ -88,7 +88,11 @@ def ros_env(domain_id: int | None = None, **extra) -> dict:
 
 
 class GraphRunFailed(AssertionError):
-    """The graph runner exited non-zero (the message holds its exit code and output)."""
+    """The graph runner exited non-zero (``returncode``; the message holds its output)."""
+
+    def __init__(self, message: str, returncode: int):
+        super().__init__(message)
+        self.returncode = returncode
 
 
 @dataclass
@@ -158,7 +162,7 @@ def run_graph_scenario(scenario: str, run_dir: str, *, duration: float | None = 
                           text=True, timeout=timeout)
     if proc.returncode != 0:
         raise GraphRunFailed(f'graph run of {scenario} exited {proc.returncode} (domain {domain}):\n'
-                             + proc.stdout[-4000:])
+                             + proc.stdout[-4000:], proc.returncode)
     sc = load_scenario(target, {} if duration is None else {'duration': duration})
     ts = timeseries_from_bag(bag, sc)
     return FingerRun(sc, 'graph', ts, compute_metrics(sc, ts), bag=bag, run_dir=run_dir, output=proc.stdout,

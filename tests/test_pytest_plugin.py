@@ -1,0 +1,34 @@
+"""The ``finger_run`` fixture (finger_bringup.testing) works in another project's test suite:
+pytest loads it through the ``pytest11`` entry point, with no conftest and no import of this
+project's tests/, and a test written there passes or fails on the run's metrics."""
+import subprocess
+import sys
+
+import pytest
+
+OTHER_PROJECT_TEST = '''
+def test_embedded_free_space(finger_run):
+    run = finger_run('free_space', duration=0.05)
+    assert run.runner == 'embedded' and run.timeseries.n == 51
+    assert run.metrics['kind'] == 'free_space'
+    assert finger_run('free_space', duration=0.05) is run      # cached for the session
+
+def test_a_wrong_expectation_fails(finger_run):
+    assert finger_run('free_space', duration=0.05).timeseries.n == 50
+'''
+
+
+def test_another_project_gets_the_fixture_from_the_entry_point(tmp_path):
+    (tmp_path / 'test_mine.py').write_text(OTHER_PROJECT_TEST)
+    r = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider', str(tmp_path)],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert '1 failed, 1 passed' in r.stdout, r.stdout + r.stderr
+    assert 'test_a_wrong_expectation_fails' in r.stdout
+
+
+@pytest.mark.integration
+def test_a_graph_run_that_fails_raises_with_the_runners_output(finger_run):
+    from finger_bringup.testing import GraphRunFailed
+    with pytest.raises(GraphRunFailed) as info:
+        finger_run('free_space', runner='graph', duration=0.05, params=['hand_sim_node:stall_timeout:=-1.0'])
+    assert info.value.returncode != 0 and 'stall_timeout' in str(info.value)
