@@ -25,15 +25,16 @@ import math
 import os
 import sys
 
-import numpy as np
 
 from finger_core.config import load_yaml
 from finger_core.errors import ConfigError, FingerError
 
 from .graph_spec import config_dir
-from .metrics import fingertip_stiffness, scenario_metrics
+from .embedded import run_embedded
+from .metrics import metrics_spec
+from .plots import plot_comparison
+from .run_dir import write_run
 from .scenario import Scenario, deep_merge, list_scenarios, load_scenario
-from .timeseries import TimeSeries
 
 #: the report's column order; further files in config/controllers/ follow alphabetically
 CONTROLLERS = ('adaptive', 'adaptive_paper', 'classical', 'jung', 'seraji')
@@ -162,29 +163,6 @@ def parse_set(items) -> dict:
     return out
 
 
-# ---------------------------------------------------------------------------- metrics
-def metrics_spec(scenario: Scenario) -> dict:
-    spec = dict(scenario.raw.get('metrics') or {})
-    spec.setdefault('kind', 'contact')
-    return spec
-
-
-def compute_metrics(scenario: Scenario, ts: TimeSeries) -> dict:
-    spec = metrics_spec(scenario)
-    kind = spec.pop('kind')
-    out = scenario_metrics(kind, ts, **spec)
-    out['kind'] = kind
-    if kind != 'free_space':
-        sim = scenario.sim_config
-        theta = ts['theta_e'][-1]
-        if np.all(np.isfinite(theta)):
-            k = fingertip_stiffness(theta, sim.tendons.stiffness, sim.environment.placement.normal,
-                                    sim.environment.stiffness)
-            out['fingertip_stiffness_n'] = k['along_normal']
-            out['loop_stiffness_n'] = k['in_series']
-    return out
-
-
 def _fmt(v) -> str:
     if v is None:
         return 'none'
@@ -197,98 +175,6 @@ def _fmt(v) -> str:
             return 'n/a'
         return f'{v:.3g}' if abs(v) < 100 else f'{v:.0f}'
     return str(v)
-
-
-# ---------------------------------------------------------------------------- plots
-def _plt():
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _force_axes(fig_title, t, ts, window=None):
-    plt = _plt()
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
-    sel = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
-    for a, ax in enumerate(axes):
-        ax.plot(t[sel], ts['fd'][sel, a], 'k--', label=f'desired F{"xyz"[a]}')
-        ax.plot(t[sel], ts['fe'][sel, a], 'C3', label=f'actual F{"xyz"[a]}')
-        ax.set_ylabel('N')
-        ax.legend(loc='best')
-        ax.grid(alpha=0.3)
-    axes[-1].set_xlabel('time (s)')
-    fig.suptitle(fig_title)
-    fig.tight_layout()
-    return fig
-
-
-def plot_run(scenario: Scenario, ts: TimeSeries, out_dir: str) -> list[str]:
-    """PNG plots of one run (desired vs actual) in ``out_dir``; returns their paths."""
-    plt = _plt()
-    spec = metrics_spec(scenario)
-    kind = spec['kind']
-    t = ts['t']
-    paths = []
-    if kind == 'free_space':
-        fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
-        for j, ax in enumerate(axes):
-            ax.plot(t, ts['theta_d'][:, j], 'k--', label=f'desired θ{j + 1}')
-            ax.plot(t, ts['theta_e'][:, j], 'C0', label=f'actual θ{j + 1}')
-            ax.set_ylabel('rad')
-            ax.legend(loc='best')
-            ax.grid(alpha=0.3)
-        axes[-1].set_xlabel('time (s)')
-        fig.suptitle(f'{scenario.name}: joint tracking (cf. Figs. 10-12)')
-        fig.tight_layout()
-    else:
-        fig = _force_axes(f'{scenario.name}: force tracking', t, ts)
-    path = os.path.join(out_dir, f'{scenario.name}.png')
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    paths.append(path)
-    if kind == 'step':
-        t0 = float(spec['t_step'])
-        fig = _force_axes(f'{scenario.name}: around the surface step at {t0:g} s (cf. Fig. 17)', t, ts,
-                          window=(t0 - 0.02, t0 + 0.1))
-        path = os.path.join(out_dir, f'{scenario.name}_step.png')
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        paths.append(path)
-    return paths
-
-
-def plot_comparison(scenario: Scenario, series: dict, out_dir: str) -> str | None:
-    """One PNG comparing variants: force along the contact normal (contact kinds) or joint
-    error (free space), ``series[variant] = TimeSeries``."""
-    if not series:
-        return None
-    plt = _plt()
-    kind = metrics_spec(scenario)['kind']
-    fig, ax = plt.subplots(figsize=(7, 3.6))
-    if kind == 'free_space':
-        for i, (name, ts) in enumerate(series.items()):
-            err = np.max(np.abs(ts['theta_d'][:, :3] - ts['theta_e'][:, :3]), axis=1)
-            ax.plot(ts['t'], err, color=f'C{i}', label=name)
-        ax.set_ylabel('max |θd - θe| (rad)')
-    else:
-        n = np.asarray(scenario.sim_config.environment.placement.normal, dtype=float)
-        n /= np.linalg.norm(n)
-        first = next(iter(series.values()))
-        ax.plot(first['t'], first['fd'] @ n, 'k--', label='desired')
-        for i, (name, ts) in enumerate(series.items()):
-            ax.plot(ts['t'], ts['fe'] @ n, color=f'C{i}', label=name, lw=1.2)
-        ax.set_ylabel('force along n (N)')
-        ax.set_xlim(0.4, first['t'][-1])
-    ax.set_xlabel('time (s)')
-    ax.grid(alpha=0.3)
-    ax.legend(loc='best', fontsize=8)
-    ax.set_title(f'{scenario.name}: controller variants')
-    fig.tight_layout()
-    path = os.path.join(out_dir, f'{scenario.name}_variants.png')
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
 
 
 # ---------------------------------------------------------------------------- tables
@@ -329,6 +215,23 @@ def markdown_table(results: dict) -> str:
     return '\n'.join(lines)
 
 
+def scenario_labels(entries) -> dict[str, str]:
+    """``{entry: label}`` for ``--scenarios`` entries (names of config/scenarios or paths to
+    scenario files): the label names the report's table and the run directory
+    ``<out>/<label>/``: a name as given, a file by its scenario's ``name`` (else its stem). Two entries with one label are
+    refused (ConfigError naming ``--scenarios``), as is a path that is not a scenario file."""
+    labels: dict[str, str] = {}
+    for entry in entries:
+        if os.path.isdir(entry):
+            raise ConfigError('--scenarios', 'expected a scenario name or a scenario file, got a directory', entry)
+        label = load_scenario(entry).name if os.path.isfile(entry) else entry
+        if label in labels.values():
+            other = next(e for e, lab in labels.items() if lab == label)
+            raise ConfigError('--scenarios', f'{other!r} and {entry!r} are both scenario {label!r}', entry)
+        labels[entry] = label
+    return labels
+
+
 def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = True,
                progress: bool = True, log=print, overrides: dict | None = None) -> dict:
     """Run every scenario (default: all of config/scenarios) with every controller variant
@@ -336,7 +239,6 @@ def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = Tru
     ``<out>/<scenario>/<variant>/`` (time series, metrics, plots). ``overrides`` (scenario
     sections, e.g. from ``--set``) apply to every run after the variant. Returns
     ``results[scenario][variant] = metrics``."""
-    from .embedded import run_embedded, write_run
     controllers = list(controllers) if controllers else list_variants() or list(LAWS)
     if scenarios:
         scenarios = list(scenarios)
@@ -344,13 +246,14 @@ def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = Tru
         found = list_scenarios()
         scenarios = [n for n in PAPER_ORDER if n in found] + [n for n in found if n not in PAPER_ORDER]
     per_variant = {c: deep_merge(variant_overrides(c), overrides or {}) for c in controllers}
+    labels = scenario_labels(scenarios)
     results: dict = {}
-    for name in scenarios:
+    for entry, name in labels.items():
         results[name] = {}
         series = {}
         scenario = None
         for ctrl in controllers:
-            scenario = load_scenario(name, per_variant[ctrl])
+            scenario = load_scenario(entry, per_variant[ctrl])
             run_dir = os.path.join(out_dir, name, ctrl)
             os.makedirs(run_dir, exist_ok=True)
             snap = os.path.join(run_dir, 'snapshot.png') if plots and ctrl == controllers[0] else None
@@ -381,7 +284,8 @@ def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = Tru
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='report', description=__doc__.split('\n\n')[0])
     ap.add_argument('--out', default=os.path.join('runs', 'report'))
-    ap.add_argument('--scenarios', nargs='*', default=None)
+    ap.add_argument('--scenarios', nargs='*', default=None,
+                    help='scenario names (config/scenarios/<name>.yaml) or paths to scenario files')
     ap.add_argument('--controllers', nargs='*', default=None,
                     help='controller variants (config/controllers/<name>.yaml); default: all')
     ap.add_argument('--no-plots', action='store_true')
@@ -396,7 +300,6 @@ def main(argv=None) -> int:
             ap.error('--bag needs --scenario')
         scenario = load_scenario(ns.scenario)
         ts = timeseries_from_bag(ns.bag, scenario)
-        from .embedded import write_run
         m = write_run(scenario, ts, ns.out, plots=not ns.no_plots)
         print(json.dumps(m, indent=2, sort_keys=True, default=float))
         return 0
