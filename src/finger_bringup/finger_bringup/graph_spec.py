@@ -25,7 +25,7 @@ GRAPH: tuple[NodeSpec, ...] = (
 RECORDER = NodeSpec('recorder', 'finger_bringup', 'recorder')
 
 #: Sections of a scenario file that are not node parameters.
-SCENARIO_KEYS = ('name', 'description', 'duration', 'lockstep_delay', 'paper', 'metrics')
+SCENARIO_KEYS = ('name', 'description', 'duration', 'lockstep_delay', 'paper', 'metrics', 'plant')
 
 
 def startup_parameters(record: bool) -> dict[str, dict]:

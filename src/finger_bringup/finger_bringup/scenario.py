@@ -150,6 +150,9 @@ def load_scenario(name_or_path: str, overrides: dict | None = None) -> Scenario:
     """Load, merge with the node defaults and validate a scenario (ConfigError names file+key)."""
     path = scenario_path(name_or_path)
     raw = deep_merge(load_yaml(path), overrides or {})
+    if 'plant' in raw:  # plant preset (config/plants/, finger_bringup.plants) under the scenario's sections
+        from .plants import plant_sections
+        raw = deep_merge(plant_sections(raw['plant'], path), raw)
     nodes = {s.name for s in GRAPH}
     unknown = sorted(set(raw) - nodes - set(SCENARIO_KEYS))
     if unknown:
