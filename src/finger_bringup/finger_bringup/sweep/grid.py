@@ -1,7 +1,8 @@
 """Grid specifications of a sweep: ``KEY=VALUES`` -> ordered points.
 
 ``KEY`` is a dotted scenario key (``hand_sim_node.environment.stiffness``, ``duration``,
-``plant``) or ``variant`` (a controller variant, ``config/controllers/<name>.yaml``).
+``plant``) or ``variant`` (a controller variant, ``config/controllers/<name>.yaml``; ``scenario``: the
+scenario's own controller section).
 ``VALUES`` is a comma list (``adaptive,classical``, ``1e6,2.7e6``: numbers are read as
 numbers, ``1e6`` included, everything else as YAML scalars) or ``logspace(a, b, n)``
 (n log-spaced numbers from a to b inclusive) or ``linspace(a, b, n)``.

@@ -20,6 +20,8 @@ from ..scenario import Scenario, deep_merge, load_scenario
 from .classify import DIVERGED, ERROR, classify
 from .grid import overrides, point_id
 
+#: ``variant=scenario``: the scenario's own controller section, no variant file applied
+SCENARIO_VARIANT = 'scenario'
 #: metrics of ``report.compute_metrics`` copied into the record when present
 METRIC_KEYS = ('mean_error_norm', 'first_contact', 'overshoot_percent', 'settling_time')
 
@@ -28,7 +30,7 @@ def build_scenario(point: dict) -> Scenario:
     """The point's scenario (ConfigError naming the file and key if a value is refused)."""
     from ..report import variant_overrides
     variant, over = overrides(point['values'])
-    base = variant_overrides(variant) if variant else {}
+    base = variant_overrides(variant) if variant and variant != SCENARIO_VARIANT else {}
     return load_scenario(point['scenario'], deep_merge(base, over))
 
 
