@@ -182,6 +182,21 @@ def run_graph(probe: 'Probe', args, env: dict, timeout: float = 240) -> tuple[in
             proc.kill()
 
 
+def bag_messages(bag_dir, topics) -> dict[str, list]:
+    """``{topic: [message, ...]}`` of a run's own rosbag2 bag, every message in bag order
+    (duplicates kept). Tests that check message contents read the run's bag: the recorder
+    keeps every message, where a probe beside the graph trails it under load and loses some."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    out: dict[str, list] = {t: [] for t in topics}
+    with Reader(str(bag_dir)) as reader:
+        conns = [c for c in reader.connections if c.topic in out]
+        for conn, _t, raw in reader.messages(connections=conns):
+            out[conn.topic].append(store.deserialize_cdr(raw, conn.msgtype))
+    return out
+
+
 def node_argv(package: str, exe: str, params_file: str | None = None, *params: str) -> list[str]:
     argv = [executable(package, exe), '--ros-args']
     if params_file:

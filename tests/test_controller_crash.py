@@ -30,10 +30,9 @@ import threading
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
-from sensor_msgs.msg import JointState
 
 from hand_sim_node.watchdog import WatchdogParams
-from rosgraph import Probe, ros_env, unique_domain_id
+from rosgraph import Probe, bag_messages, ros_env, unique_domain_id
 
 pytestmark = pytest.mark.integration
 
@@ -74,7 +73,6 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
 
         probe.subscribe(WrenchStamped, '/fingertip_wrench', callback=on_wrench)
         probe.subscribe(DiagnosticArray, '/diagnostics')
-        probe.subscribe(JointState, '/tendon_commands')
         proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
                                  '--real-time-factor', str(REAL_TIME_FACTOR), '--duration', '3600',
                                  '--max-restarts', '2', '--record', str(bag),
@@ -113,23 +111,40 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
             probe.wait_for(lambda: watchdog(DiagnosticStatus.OK, t_trip), 120, 'the watchdog to resume')
             t_resume = watchdog(DiagnosticStatus.OK, t_trip)[0]
             # tracking again: 0.5 s of sim time, all after the loop closed again, within 0.5 N;
-            # given up 5 s of sim time after the resume (25 s of wall time at factor 0.2)
+            # given up 5 s of sim time after the resume (25 s of wall time at factor 0.2). The
+            # probe only says when to stop; the verdict is read from the run's own bag below
             probe.wait_for(lambda: tracking_for(0.5, t_resume) or sim_time(wrench[-1]) > t_resume + 5.0,
                            120, 'tracking again')
-            assert tracking_for(0.5, t_resume), (
-                f'no tracking within 5 s of sim time after the loop closed again at t = {t_resume:.3f} s; '
-                f'force error now {err(wrench[-1]):.2f} N')
         finally:
             proc.send_signal(signal.SIGINT)
             proc.wait(60)
-        # the hold began when the timeout (20 ms of sim time) had passed since the last command
-        # (its stamp is the state it was computed from; the watchdog counts from the period that
-        # received it: ± a step, plus the loop's latency of a few steps)
-        last_cmd = max(sim_time(m) for m in probe.messages['/tendon_commands'] if sim_time(m) < t_trip)
-        assert WATCHDOG_TIMEOUT - 0.0015 < t_trip - last_cmd < WATCHDOG_TIMEOUT + 0.02, (t_trip, last_cmd)
-    from finger_bringup.bag_series import read_topics
-    got = read_topics(str(bag), ['/fingertip_wrench'])['/fingertip_wrench']
+    # the bag keeps every message (a probe beside the graph may lose some under load)
+    got = bag_messages(bag, ['/fingertip_wrench', '/tendon_commands', '/diagnostics'])
+    trips = [float(dict((v.key, v.value) for v in s.values)['sim_time'])
+             for d in got['/diagnostics'] for s in d.status
+             if 'watchdog' in s.name and s.level == DiagnosticStatus.WARN]
+    t_trip = min(t for t in trips if t > t_kill - 0.05)
+    since = last = None
+    tracked = False
+    for m in got['/fingertip_wrench']:
+        t = sim_time(m)
+        if t <= t_resume:
+            continue
+        if err(m) >= 0.5 or (last is not None and t - last > 0.0015):
+            since = None if err(m) >= 0.5 else t
+        elif since is None:
+            since = t
+        last = t
+        tracked = tracked or (since is not None and t - since >= 0.5)
+    assert tracked, (f'no 0.5 s of tracking within 0.5 N after the loop closed again at t = {t_resume:.3f} s; '
+                     f'force error at the end {err(got["/fingertip_wrench"][-1]):.2f} N')
+    # the hold began when the timeout (20 ms of sim time) had passed since the last command
+    # (its stamp is the state it was computed from; the watchdog counts from the period that
+    # received it: ± a step, plus the loop's latency of a few steps)
+    last_cmd = max(sim_time(m) for m in got['/tendon_commands'] if sim_time(m) < t_trip)
+    assert WATCHDOG_TIMEOUT - 0.0015 < t_trip - last_cmd < WATCHDOG_TIMEOUT + 0.02, (t_trip, last_cmd)
     kill_ns = int(t_kill * 1e9)
     # complete up to the fault: every step before the kill is in the bag
-    steps_before = sorted(ns for ns in got if ns <= kill_ns)
+    steps_before = sorted(ns for ns in (int(m.header.stamp.sec) * 1_000_000_000 + m.header.stamp.nanosec
+                                        for m in got['/fingertip_wrench']) if ns <= kill_ns)
     assert steps_before == list(range(0, steps_before[-1] + 1, 1_000_000))

@@ -10,57 +10,31 @@ import re
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import PointStamped, WrenchStamped
-from sensor_msgs.msg import JointState
 
-from rosgraph import Probe, ros_env, unique_domain_id, wait_for
+from rosgraph import bag_messages, ros_env, unique_domain_id, wait_for
 
 pytestmark = pytest.mark.integration
 
 SCENARIO = 'contact_10k'
 DURATION = 0.7      # s of sim time: through the first contact at ~0.48 s
+TOPICS = ('/joint_states', '/fingertip_wrench', '/fingertip_reference', '/joint_reference',
+          '/tendon_commands')
 
 
 def run_graph_collect(domain, tmp_path, delay=1, duration=DURATION):
-    """Start the graph runner, collect the loop's topics with a probe, return arrays by step."""
-    topics = {'/joint_states': JointState, '/fingertip_wrench': WrenchStamped,
-              '/fingertip_reference': PointStamped, '/joint_reference': JointState,
-              '/tendon_commands': JointState}
-    with Probe(domain, 'collector') as probe:
-        for t, ty in topics.items():
-            probe.subscribe(ty, t)
-        argv = [sys.executable, '-m', 'finger_bringup.graph', SCENARIO, '--duration', str(duration),
-                '--delay', str(delay), '--run-dir', str(tmp_path / 'run'),
-                '-p', 'hand_sim_node:expected_state_subscribers:=3']
-        proc = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True)
-        try:
-            n = int(round(duration / 0.001)) + 1
-            probe.wait_for(lambda: len(probe.messages['/joint_states']) >= n and
-                           len(probe.messages['/tendon_commands']) >= n - delay
-                           or proc.poll() is not None, 240, 'the whole run')
-            out, _ = proc.communicate(timeout=60)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-        assert proc.returncode == 0, out
-        # drain what is still queued for the probe (its executor takes one message per spin:
-        # it trails a fast graph), until every loop topic has its last step or nothing comes
-        want = {t: n - (0 if t in ('/joint_states', '/fingertip_wrench') else delay) for t in topics}
-        quiet_since = time.monotonic()
-        while time.monotonic() - quiet_since < 2.0 and \
-                any(len(probe.messages[t]) < want[t] for t in topics):
-            before = sum(len(v) for v in probe.messages.values())
-            probe.spin_once(0.01)
-            if sum(len(v) for v in probe.messages.values()) > before:
-                quiet_since = time.monotonic()
-        for _ in range(20):
-            probe.spin_once(0.01)
-        return probe.messages, out
+    """Run the graph to its end recording its own bag; the loop's topics from the bag, in order.
+
+    The recorder is a matched subscriber the lockstep simulator waits for, and keeps every
+    message; a probe subscribing beside the graph trails it under load and loses messages."""
+    bag = tmp_path / 'bag'
+    argv = [sys.executable, '-m', 'finger_bringup.graph', SCENARIO, '--duration', str(duration),
+            '--delay', str(delay), '--run-dir', str(tmp_path / 'run'), '--record', str(bag)]
+    out = subprocess.run(argv, env=ros_env(domain), capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout + out.stderr
+    return bag_messages(bag, TOPICS), out.stdout
 
 
 def by_step(msgs, attr):

@@ -1,30 +1,29 @@
 """Realtime mode (issue 5): the simulator is paced by wall-clock deadlines at 1 kHz, applies
 the newest command, counts missed periods, and the graph closes the loop. Speed figures are
 in BENCHMARKS.md; this test asserts behaviour only, never timing."""
-import pytest
-from sensor_msgs.msg import JointState
+import subprocess
+import sys
 
-from rosgraph import Probe, ros_env, run_graph, unique_domain_id
+import pytest
+
+from rosgraph import bag_messages, ros_env, unique_domain_id
 
 pytestmark = pytest.mark.integration
 
 
 def test_realtime_graph_closes_the_loop(tmp_path):
     domain = unique_domain_id()
-    with Probe(domain, 'rt_probe') as probe:
-        probe.subscribe(JointState, '/joint_states')
-        probe.subscribe(JointState, '/tendon_commands')
-        code, out = run_graph(probe, ['contact_10k', '--mode', 'realtime', '--duration', '1.0',
-                                      '--max-restarts', '0', '--run-dir', tmp_path / 'run',
-                                      # this test is about the loop, not the watchdog (test_watchdog)
-                                      '-p', 'hand_sim_node:watchdog.timeout:=1.0',
-                                      '-p', 'hand_sim_node:expected_state_subscribers:=3'],  # + this probe
-                              ros_env(domain))
-        assert code == 0, out
-        for _ in range(20):
-            probe.spin_once(0.01)
-    states = probe.messages['/joint_states']
-    cmds = probe.messages['/tendon_commands']
+    bag = tmp_path / 'bag'
+    out = subprocess.run([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
+                          '--duration', '1.0', '--max-restarts', '0', '--run-dir', str(tmp_path / 'run'),
+                          '--record', str(bag),
+                          # this test is about the loop, not the watchdog (test_watchdog)
+                          '-p', 'hand_sim_node:watchdog.timeout:=1.0'],
+                         env=ros_env(domain), capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout + out.stderr
+    # the run's own bag, not a probe beside the graph (it would trail it and lose messages)
+    got = bag_messages(bag, ['/joint_states', '/tendon_commands'])
+    states, cmds = got['/joint_states'], got['/tendon_commands']
     steps = [m.header.stamp.sec * 1000 + m.header.stamp.nanosec // 1_000_000 for m in states]
     assert steps == sorted(set(steps)) and steps[-1] >= 1000       # strictly increasing sim time
     assert len(cmds) > 0.5 * len(states)                             # the controllers answered
