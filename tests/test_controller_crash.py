@@ -122,7 +122,7 @@ def test_killed_controller_is_held_safe_restarted_and_tracks_again(victim, tmp_p
     got = bag_messages(bag, ['/fingertip_wrench', '/tendon_commands', '/diagnostics'])
     trips = [float(dict((v.key, v.value) for v in s.values)['sim_time'])
              for d in got['/diagnostics'] for s in d.status
-             if 'watchdog' in s.name and s.level == DiagnosticStatus.WARN]
+             if 'watchdog' in s.name and s.level == DiagnosticStatus.WARN[0]]   # rosbags: an int
     t_trip = min(t for t in trips if t > t_kill - 0.05)
     since = last = None
     tracked = False

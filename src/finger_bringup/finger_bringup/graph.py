@@ -4,16 +4,28 @@ Starts every node of ``graph_spec.GRAPH`` as its own process through its install
 executable (``<prefix>/lib/<pkg>/<exe>``, where ``ros2 run`` looks) with the scenario's
 parameters (``--ros-args --params-file``), waits until every node is on the ROS graph,
 supervises them, and stops all of them cleanly (SIGINT, then SIGTERM/SIGKILL after a grace
-period) on Ctrl-C or when the simulator reports the end of the scenario. Exit status: 0 on a
-normal end, 1 if a node died or did not come up (naming which), 2 for a bad configuration
-(before anything starts), 130 on Ctrl-C.
+period; a second Ctrl-C skips the grace) on Ctrl-C or when the simulator reports the end of
+the scenario. Exit status: 0 on a normal end; 1 if a node died or did not come up (naming
+which, and repeating the node's own last ERROR line, e.g. hand_sim_node's foreign publisher
+on a loop topic); 2 for a bad configuration (scenario, flags, or a node that refused its
+parameters with status 2) and for a ROS domain that already has another graph on it
+(``domain.py``: refused before anything starts, naming the domain and the other nodes);
+130 on Ctrl-C.
+
+The recorder is an observer: if it dies it is restarted (at most 3 times) into the next file
+of the same bag (``resume:=true``), and the run goes on; if it exits with
+``RECORDER_DISK_FULL_STATUS`` (disk full) it is not restarted, the run goes on unrecorded,
+and the runner says so at the end. Each start of a node has its own log in the run
+directory: ``<node>.log``, then ``<node>.1.log``, ``<node>.2.log``, ...
 
     python -m finger_bringup.graph contact_10k [--record bags/run1] [--mode realtime]
     python -m finger_bringup.graph contact_10k --mode realtime --real-time-factor 0.25
+    python -m finger_bringup.graph contact_10k --domain auto     # a free ROS domain
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import signal
 import subprocess
@@ -24,7 +36,9 @@ from dataclasses import dataclass, field
 
 from finger_core.errors import ConfigError
 
-from .graph_spec import GRAPH, RECORDER, NodeSpec, scenario_overrides, startup_parameters
+from .domain import LOOP_TOPICS, PROBE_PREFIX, describe, domain_is_free, lock_free_domain, other_graph
+from .graph_spec import (GRAPH, RECORDER, RECORDER_DISK_FULL_STATUS, NodeSpec, scenario_overrides,
+                         startup_parameters)
 from .scenario import Scenario, load_scenario
 
 
@@ -58,9 +72,23 @@ class Proc:
         except OSError:
             return ''
 
+    def reason(self) -> str | None:
+        """The node's own last ERROR line (what it said when it gave up), if any."""
+        errors = [line for line in self.tail(200).splitlines() if 'ERROR' in line]
+        return errors[-1].strip() if errors else None
+
 
 class GraphError(RuntimeError):
-    pass
+    """The graph failed; ``code`` is the runner's exit status (1, or 2 for bad configuration)."""
+
+    def __init__(self, message: str, code: int = 1):
+        super().__init__(message)
+        self.code = code
+
+
+def _is_startup_config_error(dead: list[Proc]) -> bool:
+    """A node that exits 2 before the graph is up refused its configuration (e.g. a bad ``-p``)."""
+    return bool(dead) and all(p.popen.returncode == 2 for p in dead)
 
 
 class GraphRunner:
@@ -69,7 +97,8 @@ class GraphRunner:
     def __init__(self, scenario: Scenario, run_dir: str, record: str | None = None,
                  extra_params: dict[str, list[str]] | None = None, env: dict | None = None,
                  start_timeout: float = 60.0, log=print, nodes: tuple[str, ...] | None = None,
-                 max_restarts: int = 0):
+                 max_restarts: int = 0, check_domain: bool = True, discovery_timeout: float = 2.0,
+                 max_recorder_restarts: int = 3):
         self.scenario = scenario
         self.run_dir = run_dir
         self.record = record
@@ -83,9 +112,23 @@ class GraphRunner:
         #: another host with --discovery subnet)
         self.nodes = tuple(s.name for s in GRAPH) if nodes is None else tuple(nodes)
         self.max_restarts = max_restarts
+        self.max_recorder_restarts = max_recorder_restarts
         self.restarts: dict[str, int] = {}
+        self.starts: dict[str, int] = {}
+        #: look for another graph on the domain before starting (refused with exit 2)
+        self.check_domain = check_domain
+        self.discovery_timeout = discovery_timeout
+        #: what happened to the recorder, said again at the end of the run
+        self.recorder_notes: list[str] = []
         self.log = log
         self._stopping = False
+        self._hurry = False
+        self._probe = None
+        self._ctx = None
+
+    @property
+    def domain(self) -> int:
+        return int(self.env.get('ROS_DOMAIN_ID') or 0)
 
     # ------------------------------------------------------------------ start
     def _argv(self, spec: NodeSpec, params_file: str | None) -> list[str]:
@@ -100,7 +143,10 @@ class GraphRunner:
         return argv
 
     def _spawn(self, spec: NodeSpec, argv: list[str]) -> Proc:
-        log_path = os.path.join(self.run_dir, f'{spec.name}.log')
+        # one log per start: <name>.log, then <name>.1.log, <name>.2.log, ... after restarts
+        n = self.starts.get(spec.name, 0)
+        self.starts[spec.name] = n + 1
+        log_path = os.path.join(self.run_dir, f'{spec.name}.log' if n == 0 else f'{spec.name}.{n}.log')
         fh = open(log_path, 'wb')
         popen = subprocess.Popen(argv, env=self.env, stdout=fh, stderr=subprocess.STDOUT,
                                  start_new_session=True, preexec_fn=_die_with_parent)
@@ -109,14 +155,46 @@ class GraphRunner:
         self.procs.append(proc)
         return proc
 
+    def _open_probe(self):
+        """The runner's own node on the nodes' domain (self.env, not this process's), for the
+        look at the domain and the readiness check; closed by stop()."""
+        import rclpy
+        from rclpy.context import Context
+        if self._probe is not None:
+            return self._probe
+        self._ctx = Context()
+        rclpy.init(context=self._ctx, domain_id=self.domain)
+        self._probe = rclpy.create_node(f'{PROBE_PREFIX}{os.getpid()}', context=self._ctx)
+        return self._probe
+
+    def _close_probe(self):
+        import rclpy
+        if self._probe is not None:
+            self._probe.destroy_node()
+            self._probe = None
+        if self._ctx is not None:
+            rclpy.try_shutdown(context=self._ctx)
+            self._ctx = None
+
+    def check_domain_free(self):
+        """GraphError (exit 2) naming the domain and the other graph's nodes if one runs there."""
+        names = set(self.nodes) | {RECORDER.name} if len(self.nodes) < len(GRAPH) else None
+        # with --nodes the rest of the graph is expected elsewhere on the domain: only nodes
+        # with the names this runner starts are another graph
+        topics = LOOP_TOPICS if names is None else ()
+        nodes, pubs = other_graph(self._open_probe(), self.discovery_timeout,
+                                  names=names, topics=topics)
+        if nodes or pubs:
+            raise GraphError(describe(self.domain, nodes, pubs), code=2)
+
     def start(self):
         os.makedirs(self.run_dir, exist_ok=True)
         files = self.scenario.write_params_files(os.path.join(self.run_dir, 'params'))
+        self._open_probe()
+        if self.check_domain:
+            self.check_domain_free()
         if self.record:
-            from .graph_spec import node_defaults_file
-            argv = self._argv(RECORDER, node_defaults_file(RECORDER.name)) + \
-                ['-p', f'output:={os.path.abspath(self.record)}']
-            self._spawn(RECORDER, argv)
+            self._spawn(RECORDER, self._recorder_argv())
         # sinks first, the simulator last: it starts stepping once its peers are matched
         self._files = files
         for spec in reversed(GRAPH):
@@ -124,39 +202,32 @@ class GraphRunner:
                 self._spawn(spec, self._argv(spec, files[spec.name]))
         self.wait_until_up()
 
+    def _recorder_argv(self, resume: bool = False) -> list[str]:
+        from .graph_spec import node_defaults_file
+        return self._argv(RECORDER, node_defaults_file(RECORDER.name)) + \
+            ['-p', f'output:={os.path.abspath(self.record)}'] + (['-p', 'resume:=true'] if resume else [])
+
     def node_names(self) -> set[str]:
-        """Names of the nodes on the ROS graph, seen by a short-lived probe node."""
-        return set(self._probe.get_node_names())
+        """Names of the nodes on the ROS graph, seen by the runner's probe node."""
+        return set(self._open_probe().get_node_names())
 
     def wait_until_up(self):
-        import rclpy
-        from rclpy.context import Context
-        ctx = Context()
-        # the probe looks on the nodes' domain (self.env), not on this process's own
-        rclpy.init(context=ctx, domain_id=int(self.env.get('ROS_DOMAIN_ID') or 0))
-        try:
-            self._probe = rclpy.create_node('graph_runner_probe', context=ctx)
-            want = {p.spec.name for p in self.procs}
-            deadline = time.monotonic() + self.start_timeout
-            while True:
-                dead = self.dead()
-                if [p.spec.name for p in dead] == ['hand_sim_node'] and dead[0].popen.returncode == 0:
-                    return  # a very short scenario already finished
-                if dead:
-                    raise GraphError(self._death_report(dead))
-                missing = want - self.node_names()
-                if not missing:
-                    self.log('[graph] all nodes up: ' + ', '.join(
-                        f'{p.spec.name} (pid {p.popen.pid})' for p in self.procs))
-                    return
-                if time.monotonic() > deadline:
-                    raise GraphError(f'nodes not up after {self.start_timeout} s: {sorted(missing)}')
-                time.sleep(0.05)
-        finally:
-            if getattr(self, '_probe', None) is not None:
-                self._probe.destroy_node()
-                self._probe = None
-            rclpy.try_shutdown(context=ctx)
+        want = {p.spec.name for p in self.procs}
+        deadline = time.monotonic() + self.start_timeout
+        while True:
+            dead = self.dead()
+            if [p.spec.name for p in dead] == ['hand_sim_node'] and dead[0].popen.returncode == 0:
+                return  # a very short scenario already finished
+            if dead:
+                raise GraphError(self._death_report(dead), code=2 if _is_startup_config_error(dead) else 1)
+            missing = want - self.node_names()
+            if not missing:
+                self.log('[graph] all nodes up: ' + ', '.join(
+                    f'{p.spec.name} (pid {p.popen.pid})' for p in self.procs))
+                return
+            if time.monotonic() > deadline:
+                raise GraphError(f'nodes not up after {self.start_timeout} s: {sorted(missing)}')
+            time.sleep(0.05)
 
     # ------------------------------------------------------------------ supervise
     def dead(self) -> list[Proc]:
@@ -167,8 +238,16 @@ class GraphRunner:
         for p in dead:
             rc = p.popen.returncode
             how = f'killed by signal {-rc}' if rc < 0 else f'exited with status {rc}'
-            parts.append(f'node {p.spec.name} {how}; last lines of {p.log_path}:\n{p.tail()}')
+            reason = p.reason() if rc != 0 else None
+            parts.append(f'node {p.spec.name} {how}' + (f': {reason}' if reason else '')
+                         + f'; last lines of {p.log_path}:\n{p.tail()}')
         return '\n'.join(parts)
+
+    def _respawn(self, proc: Proc, argv: list[str]) -> Proc:
+        self.procs.remove(proc)
+        new = self._spawn(proc.spec, argv)
+        self.log(f'[graph] {proc.spec.name} restarted (pid {new.popen.pid}, log {new.log_path})')
+        return new
 
     def _restart(self, proc: Proc) -> bool:
         """Start a crashed controller node again (bounded retries); False if none are left."""
@@ -178,20 +257,51 @@ class GraphRunner:
         self.restarts[proc.spec.name] = n + 1
         self.log(f'[graph] {self._death_report([proc])}\n[graph] restarting {proc.spec.name} '
                  f'({n + 1} of {self.max_restarts})')
-        self.procs.remove(proc)
-        new = self._spawn(proc.spec, proc.argv)
-        self.log(f'[graph] {proc.spec.name} restarted (pid {new.popen.pid})')
+        self._respawn(proc, proc.argv)
         return True
+
+    def _recorder_died(self, proc: Proc) -> None:
+        """The recorder is an observer: its death never ends the experiment. It is restarted
+        (at most ``max_recorder_restarts`` times) into the next file of the same bag
+        (``resume:=true``); on a full disk (RECORDER_DISK_FULL_STATUS) it is not, and the run
+        goes on unrecorded."""
+        rc = proc.popen.returncode
+        n = self.restarts.get(RECORDER.name, 0)
+        if rc == RECORDER_DISK_FULL_STATUS:
+            note = (f'recorder stopped: disk full (status {rc}); the bag {self.record} ends there, '
+                    f'the run went on unrecorded ({proc.reason() or "see " + proc.log_path})')
+        elif n >= self.max_recorder_restarts:
+            note = (f'recorder died {n + 1} times (last: status {rc}, {proc.log_path}); not restarted '
+                    f'again, the run went on unrecorded from there')
+        else:
+            self.restarts[RECORDER.name] = n + 1
+            self.log(f'[graph] WARNING: {self._death_report([proc])}\n[graph] restarting the recorder '
+                     f'into the next file of {self.record} ({n + 1} of {self.max_recorder_restarts})')
+            self.recorder_notes.append(f'recorder restarted after status {rc} ({proc.log_path}): '
+                                       'the bag has a gap there')
+            self._respawn(proc, self._recorder_argv(resume=True))
+            return
+        self.log(f'[graph] WARNING: {note}')
+        self.recorder_notes.append(note)
+        self.procs.remove(proc)
 
     def supervise(self, poll: float = 0.05) -> int:
         """Block until the scenario ends (0) or a node dies for good (1). Crashed controller
-        nodes are restarted up to ``max_restarts`` times each (realtime mode)."""
+        nodes are restarted up to ``max_restarts`` times each (realtime mode); the recorder
+        is handled by :meth:`_recorder_died`."""
         sim = next((p for p in self.procs if p.spec.name == 'hand_sim_node'), None)
         while True:
+            for p in self.dead():
+                if p.spec is RECORDER:
+                    self._recorder_died(p)
             dead = self.dead()
             if sim is not None and sim in dead and sim.popen.returncode == 0 and len(dead) == 1:
                 self.log(f'[graph] scenario finished ({self.scenario.name})')
                 return 0
+            if any(p.popen.returncode == 2 for p in dead):
+                # status 2 is a node refusing its configuration: restarting it cannot help
+                self.log(f'[graph] ERROR: {self._death_report(dead)}')
+                return 2
             if dead:
                 if all(p is not sim and p.popen.returncode != 0 for p in dead) and \
                         all(self._restart(p) for p in dead):
@@ -200,54 +310,80 @@ class GraphRunner:
                 return 1
             time.sleep(poll)
 
+    def hurry(self):
+        """A second Ctrl-C during stop(): escalate at once instead of waiting out the grace."""
+        self._hurry = True
+
+    def _wait(self, procs: list[Proc], seconds: float) -> list[Proc]:
+        """Wait up to ``seconds`` (less after hurry()) for ``procs`` to exit; those still running."""
+        deadline = time.monotonic() + seconds
+        while True:
+            alive = [p for p in procs if p.popen.poll() is None]
+            if not alive or self._hurry or time.monotonic() > deadline:
+                return alive
+            time.sleep(0.02)
+
     def stop(self, grace: float = 10.0) -> dict[str, int]:
-        """SIGINT the nodes, then the recorder (so it has every message); escalate if needed."""
+        """SIGINT the nodes, then the recorder (so it has every message); escalate to SIGTERM
+        and SIGKILL if needed. Never waits more than ``grace`` + 6 s per group."""
         self._stopping = True
         nodes = [p for p in self.procs if p.spec is not RECORDER]
         recorder = [p for p in self.procs if p.spec is RECORDER]
-        for group in (nodes, recorder):
-            for p in group:
-                if p.popen.poll() is None:
-                    p.popen.send_signal(signal.SIGINT)
-            deadline = time.monotonic() + grace
-            for p in group:
-                try:
-                    p.popen.wait(max(0.1, deadline - time.monotonic()))
-                except subprocess.TimeoutExpired:
+        try:
+            for group in (nodes, recorder):
+                for p in group:
+                    if p.popen.poll() is None:
+                        p.popen.send_signal(signal.SIGINT)
+                for p in self._wait(group, grace):
                     self.log(f'[graph] {p.spec.name} did not stop after SIGINT; terminating')
                     p.popen.terminate()
-                    try:
-                        p.popen.wait(3.0)
-                    except subprocess.TimeoutExpired:
+                for p in self._wait(group, 3.0):
+                    self.log(f'[graph] {p.spec.name} did not stop after SIGTERM; killing')
+                    with contextlib.suppress(ProcessLookupError):
                         os.killpg(p.popen.pid, signal.SIGKILL)
-                        p.popen.wait()
+                for p in group:
+                    with contextlib.suppress(subprocess.TimeoutExpired):
+                        p.popen.wait(3.0)
+        finally:
+            self._close_probe()
         return {p.spec.name: p.popen.returncode for p in self.procs}
 
 
 def run_graph(scenario: Scenario, run_dir: str, record: str | None = None, log=print, **kw) -> int:
+    """Run the graph to its end; the runner's exit status (module docstring)."""
     runner = GraphRunner(scenario, run_dir, record=record, log=log, **kw)
     interrupted = False
 
     def on_signal(signum, frame):
         raise KeyboardInterrupt
 
-    old = signal.signal(signal.SIGTERM, on_signal)
+    old_term = signal.signal(signal.SIGTERM, on_signal)
+    old_int = signal.getsignal(signal.SIGINT)
     try:
-        runner.start()
-        code = runner.supervise()
-    except KeyboardInterrupt:
-        interrupted = True
-        code = 130
-    except GraphError as exc:
-        log(f'[graph] ERROR: {exc}')
-        code = 1
+        try:
+            runner.start()
+            code = runner.supervise()
+        except KeyboardInterrupt:
+            interrupted = True
+            code = 130
+        except GraphError as exc:
+            log(f'[graph] ERROR: {exc}')
+            code = exc.code
     finally:
-        codes = runner.stop()
-        signal.signal(signal.SIGTERM, old)
+        # a further Ctrl-C (or SIGTERM) while stopping hurries the stop; no traceback
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: runner.hurry())
+        try:
+            codes = runner.stop()
+        finally:
+            signal.signal(signal.SIGTERM, old_term)
+            signal.signal(signal.SIGINT, old_int)
     bad = {n: c for n, c in codes.items() if c not in (0, None, -signal.SIGINT)}
     if code == 0 and bad:
         log(f'[graph] ERROR: nodes exited abnormally: {bad}')
         code = 1
+    for note in runner.recorder_notes:
+        log(f'[graph] note: {note}')
     if interrupted:
         log('[graph] interrupted: all nodes stopped')
     return code
@@ -272,6 +408,10 @@ def main(argv=None) -> int:
                          'subnet (opt-in: nodes on several hosts of the local network)')
     ap.add_argument('--max-restarts', type=int, default=None,
                     help='restarts of a crashed controller node (default 3 in realtime mode, 0 in lockstep)')
+    ap.add_argument('--domain', default=None, metavar='N|auto',
+                    help='ROS domain of the nodes: a number (default: $ROS_DOMAIN_ID, env.sh sets 42) or '
+                         "'auto' for a free one (locked for the run, printed at start). Either way a "
+                         'domain that already has a graph on it is refused (exit 2)')
     ap.add_argument('-p', '--param', action='append', default=[], metavar='NODE:NAME:=VALUE',
                     help='extra parameter for one node, e.g. hand_sim_node:stall_timeout:=5.0')
     ns = ap.parse_args(argv)
@@ -299,15 +439,31 @@ def main(argv=None) -> int:
     env = dict(os.environ)
     if ns.discovery:
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = ns.discovery.upper()
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    check_domain = True
+    if ns.domain == 'auto':
+        try:
+            env['ROS_DOMAIN_ID'] = str(lock_free_domain(lambda d: domain_is_free(d, env)))
+        except RuntimeError as exc:
+            print(f'[graph] ERROR: --domain auto: {exc}', file=sys.stderr)
+            return 2
+        check_domain = False   # lock_free_domain just looked
+    elif ns.domain is not None:
+        if not ns.domain.isdigit() or not 0 <= int(ns.domain) <= 232:
+            print(f"[graph] bad --domain {ns.domain!r}: expected 0..232 or 'auto'", file=sys.stderr)
+            return 2
+        env['ROS_DOMAIN_ID'] = ns.domain
     mode = scenario.config['hand_sim_node']['SimNodeParams'].mode
     restarts = ns.max_restarts if ns.max_restarts is not None else (3 if mode == 'realtime' else 0)
     run_dir = ns.run_dir or tempfile.mkdtemp(prefix=f'graph_{scenario.name}_')
     rtf = scenario.config['hand_sim_node']['SimNodeParams'].real_time_factor
     print(f'[graph] scenario {scenario.name}: {scenario.duration} s, {mode}'
-          + (f' at real-time factor {rtf}' if mode == 'realtime' else '') + f', logs in {run_dir}',
-          flush=True)
+          + (f' at real-time factor {rtf}' if mode == 'realtime' else '')
+          + f', ROS domain {env.get("ROS_DOMAIN_ID") or 0}' + (' (auto)' if ns.domain == 'auto' else '')
+          + f', logs in {run_dir}', flush=True)
     return run_graph(scenario, run_dir, record=ns.record, extra_params=extra, env=env,
-                     log=lambda m: print(m, flush=True), nodes=nodes, max_restarts=restarts)
+                     log=lambda m: print(m, flush=True), nodes=nodes, max_restarts=restarts,
+                     check_domain=check_domain)
 
 
 if __name__ == '__main__':
