@@ -17,38 +17,32 @@ def executable(package: str, exe: str) -> str:
     return os.path.join(get_package_prefix(package), 'lib', package, exe)
 
 
-_LOCK_DIR = os.path.join(os.environ.get('TMPDIR', '/tmp'), 'finger_test_domains')
-#: ids tests draw from: 1..100 (in the safe range 0..101 on Linux: above it DDS ports fall among the
-#: ephemeral ports) without 42, env.sh's default
-_IDS = [i for i in range(1, 101) if i != 42]
 _held: list = []        # (domain id, open lock file) held by this process, oldest first
 _next = itertools.count(os.getpid())
 
 
 def unique_domain_id() -> int:
-    """A ROS domain id no other test process on this machine holds (1..100, not 42).
+    """A ROS domain id no other test process or graph runner on this machine holds (1..100,
+    not 42: ``finger_bringup.domain.AUTO_IDS``).
 
     Each call takes a fresh id and keeps an exclusive ``flock`` on
-    ``$TMPDIR/finger_test_domains/<id>.lock`` for the life of this process, so concurrent test
-    runs (other clones, CI jobs, a helper's scratch copy) never put two graphs on one domain.
-    When every id is taken, the oldest id this process holds is reused (its graph is done).
+    ``$TMPDIR/finger_test_domains/<id>.lock`` for the life of this process (the lock of
+    ``python -m finger_bringup.graph --domain auto``), so concurrent test runs (other clones,
+    CI jobs, a helper's scratch copy) never put two graphs on one domain. When every id is
+    taken, the oldest id this process holds is reused (its graph is done).
     """
-    import fcntl
-    os.makedirs(_LOCK_DIR, exist_ok=True)
-    for _ in range(len(_IDS)):
-        domain = _IDS[next(_next) % len(_IDS)]
+    from finger_bringup.domain import AUTO_IDS, LOCK_DIR, try_lock
+    for _ in range(len(AUTO_IDS)):
+        domain = AUTO_IDS[next(_next) % len(AUTO_IDS)]
         if any(d == domain for d, _f in _held):
             continue
-        f = open(os.path.join(_LOCK_DIR, f'{domain}.lock'), 'w')
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
+        f = try_lock(domain)
+        if f is None:
             continue
         _held.append((domain, f))
         return domain
     if not _held:
-        raise RuntimeError(f'every test ROS domain id is locked by another process ({_LOCK_DIR})')
+        raise RuntimeError(f'every test ROS domain id is locked by another process ({LOCK_DIR})')
     domain, f = _held.pop(0)
     _held.append((domain, f))
     return domain

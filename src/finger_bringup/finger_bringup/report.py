@@ -32,7 +32,7 @@ from finger_core.errors import ConfigError, FingerError
 
 from .graph_spec import config_dir
 from .metrics import fingertip_stiffness, scenario_metrics
-from .scenario import Scenario, deep_merge, list_scenarios, load_scenario
+from .scenario import Scenario, deep_merge, list_scenarios, load_scenario, parse_set  # noqa: F401 (parse_set: --set)
 from .timeseries import TimeSeries
 
 #: the report's column order; further files in config/controllers/ follow alphabetically
@@ -143,23 +143,7 @@ def variant_description(name: str) -> str:
 
 def load_variant_scenario(scenario: str, variant: str, extra: dict | None = None) -> Scenario:
     """Scenario ``scenario`` with variant ``variant`` and then ``extra`` overrides applied."""
-    return load_scenario(scenario, deep_merge(variant_overrides(variant), extra or {}))
-
-
-def parse_set(items) -> dict:
-    """``['a.b.c=1.5', ...]`` -> ``{'a': {'b': {'c': 1.5}}}`` (values parsed as YAML)."""
-    import yaml
-    out: dict = {}
-    for item in items or ():
-        key, sep, value = item.partition('=')
-        parts = key.strip().split('.')
-        if not sep or not all(parts):
-            raise ConfigError(item, "expected 'section.key=value'", '--set')
-        node = out
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-        node[parts[-1]] = yaml.safe_load(value)
-    return out
+    return load_scenario(scenario, variant_overrides(variant), flagged=extra)   # extra: --set
 
 
 # ---------------------------------------------------------------------------- metrics
@@ -343,14 +327,14 @@ def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = Tru
     else:
         found = list_scenarios()
         scenarios = [n for n in PAPER_ORDER if n in found] + [n for n in found if n not in PAPER_ORDER]
-    per_variant = {c: deep_merge(variant_overrides(c), overrides or {}) for c in controllers}
+    per_variant = {c: variant_overrides(c) for c in controllers}
     results: dict = {}
     for name in scenarios:
         results[name] = {}
         series = {}
         scenario = None
         for ctrl in controllers:
-            scenario = load_scenario(name, per_variant[ctrl])
+            scenario = load_scenario(name, per_variant[ctrl], flagged=overrides)   # overrides: --set
             run_dir = os.path.join(out_dir, name, ctrl)
             os.makedirs(run_dir, exist_ok=True)
             snap = os.path.join(run_dir, 'snapshot.png') if plots and ctrl == controllers[0] else None

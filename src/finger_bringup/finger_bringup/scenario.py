@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import yaml
 
-from finger_core.config import dataclass_from_dict, load_yaml
+from finger_core.config import dataclass_from_dict, load_yaml, parse_scalar
 from finger_core.errors import ConfigError
 
 from .graph_spec import GRAPH, SCENARIO_KEYS, config_dir, node_defaults_file
@@ -146,10 +146,99 @@ def list_scenarios() -> list[str]:
     return sorted(f[:-5] for f in os.listdir(d) if f.endswith('.yaml'))
 
 
-def load_scenario(name_or_path: str, overrides: dict | None = None) -> Scenario:
-    """Load, merge with the node defaults and validate a scenario (ConfigError names file+key)."""
+def parse_set(items, flag: str = '--set') -> dict:
+    """``['a.b.c=1.5', ...]`` -> ``{'a': {'b': {'c': 1.5}}}``: each value read as the same YAML
+    a scenario file would hold (``finger_core.config.parse_scalar``: ``1e6`` is a number).
+    ConfigError naming ``flag`` for an item that is not ``section.key=value``."""
+    out: dict = {}
+    for item in items or ():
+        key, sep, value = item.partition('=')
+        parts = key.strip().split('.')
+        if not sep or not all(parts):
+            raise ConfigError(item, "expected 'section.key=value'", flag)
+        node = out
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise ConfigError(key.strip(), f'{p} is given a value and sub-keys', flag)
+        try:
+            node[parts[-1]] = parse_scalar(value)
+        except yaml.YAMLError as exc:
+            raise ConfigError(key.strip(), f'malformed value {value!r}: {exc}', flag) from None
+    return out
+
+
+def _given_in(key: str, overrides: dict) -> bool:
+    """True if the dotted ``key`` of a ConfigError (``a.b.c`` or ``a.b[2]``) is set in ``overrides``."""
+    node = overrides
+    for part in key.split('[')[0].split('.'):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+#: Controller nodes that step at the simulator's period: their ``control_dt`` parameter is
+#: ``hand_sim_node.physics.control_dt`` of the scenario, set once there.
+CONTROL_DT_NODES = ('impedance_controller', 'tendon_controller')
+
+
+def _schema_fields(package: str) -> set[str]:
+    import dataclasses
+    return {f.name for prefix, cls in node_parameter_classes(package) if not prefix
+            for f in dataclasses.fields(cls)}
+
+
+def _control_dt(name: str, section: dict, package: str, sim_dt: float, path: str) -> bool:
+    """Refuse a controller ``control_dt`` other than the simulator's; True if the node's
+    parameter schema declares ``control_dt`` (else the loader adds the parameter itself)."""
+    if 'control_dt' in section:
+        given = section.pop('control_dt')
+        if isinstance(given, bool) or not isinstance(given, (int, float)) or float(given) != sim_dt:
+            raise ConfigError(f'{name}.control_dt', f'must equal hand_sim_node.physics.control_dt '
+                              f'({sim_dt} s), got {given!r}: the controllers step at the simulator\'s '
+                              'period; set it once, in hand_sim_node.physics.control_dt', path)
+    return 'control_dt' in _schema_fields(package)
+
+
+def _trajectory_placement(raw: dict, config: dict, merged_sim: dict) -> dict:
+    """``merged_sim`` with ``environment.placement.tip_at_contact`` where the scenario's own
+    trajectory reaches the paper's contact time (the same fraction, 0.48 s of 0.5 s, of its
+    motion), if the scenario changes the trajectory and leaves the placement to its default."""
+    from hand_sim_node.sim_config import PAPER_CONTACT_TIME, PAPER_TRAJECTORY_DURATION
+    from impedance_controller.trajectory import MinJerkTrajectory, TrajectoryParams
+    placement = ((raw.get('hand_sim_node') or {}).get('environment') or {}).get('placement') or {}
+    traj = config['impedance_controller']['ImpedanceNodeParams'].trajectory
+    if 'tip_at_contact' in placement or traj == TrajectoryParams(**_plain_dict(
+            load_node_defaults('impedance_controller').get('trajectory', {}))):
+        return merged_sim
+    t = traj.t_start + traj.duration * (PAPER_CONTACT_TIME / PAPER_TRAJECTORY_DURATION)
+    tip = [float(v) for v in MinJerkTrajectory(traj).sample(t)['x']]
+    return deep_merge(merged_sim, {'environment': {'placement': {'tip_at_contact': tip}}})
+
+
+def _plain_dict(d: dict) -> dict:
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+
+
+def load_scenario(name_or_path: str, overrides: dict | None = None, flagged: dict | None = None,
+                  flag: str = '--set') -> Scenario:
+    """Load, merge with the node defaults and validate a scenario (ConfigError names file+key).
+
+    ``overrides`` are merged over the file; ``flagged`` (e.g. ``parse_set`` of the ``--set``
+    flags) over both, and an error in one of its keys names ``flag`` instead of the file."""
     path = scenario_path(name_or_path)
-    raw = deep_merge(load_yaml(path), overrides or {})
+    merged = deep_merge(overrides or {}, flagged or {})
+    try:
+        return _load(path, merged)
+    except ConfigError as exc:
+        if flagged and _given_in(exc.key, flagged):
+            raise ConfigError(exc.key, exc.reason, flag) from None
+        raise
+
+
+def _load(path: str, overrides: dict) -> Scenario:
+    raw = deep_merge(load_yaml(path), overrides)
     nodes = {s.name for s in GRAPH}
     unknown = sorted(set(raw) - nodes - set(SCENARIO_KEYS))
     if unknown:
@@ -161,17 +250,41 @@ def load_scenario(name_or_path: str, overrides: dict | None = None) -> Scenario:
     delay = raw.get('lockstep_delay', 1)
     if isinstance(delay, bool) or not isinstance(delay, int) or delay < 1:
         raise ConfigError('lockstep_delay', f'must be an integer >= 1, got {delay!r}', path)
-    params, config = {}, {}
-    for spec in GRAPH:
-        section = raw.get(spec.name) or {}
-        if not isinstance(section, dict):
+    params, config, merged_of = {}, {}, {}
+    # the simulator last: its default placement follows the impedance controller's trajectory
+    for spec in GRAPH[1:] + GRAPH[:1]:
+        section = dict(raw.get(spec.name) or {}) if isinstance(raw.get(spec.name) or {}, dict) else None
+        if section is None:
             raise ConfigError(spec.name, 'must be a mapping of parameters', path)
+        merged_of[spec.name] = section
+    sim_section = merged_of['hand_sim_node']
+    sim_dt = _sim_control_dt(sim_section, path)
+    for spec in GRAPH[1:] + GRAPH[:1]:
+        section = merged_of[spec.name]
+        in_schema = spec.name in CONTROL_DT_NODES and _control_dt(spec.name, section, spec.package, sim_dt, path)
         merged = deep_merge(load_node_defaults(spec.name), section)
+        if spec.name in CONTROL_DT_NODES:
+            merged.pop('control_dt', None)
+            if in_schema:
+                merged['control_dt'] = sim_dt
         if spec.name == 'hand_sim_node':
             merged['duration'] = float(duration)
             merged['lockstep_delay'] = int(delay)
+            merged = _trajectory_placement(raw, config, merged)
         config[spec.name] = validate_node_parameters(spec.package, merged, path, spec.name)
         params[spec.name] = as_parameters(spec.package, config[spec.name])
+        if spec.name in CONTROL_DT_NODES and not in_schema:
+            params[spec.name]['control_dt'] = sim_dt
+    order = [s.name for s in GRAPH]
     return Scenario(name=str(raw.get('name', os.path.splitext(os.path.basename(path))[0])),
                     description=str(raw.get('description', '')), duration=float(duration),
-                    lockstep_delay=int(delay), source=path, params=params, config=config, raw=raw)
+                    lockstep_delay=int(delay), source=path,
+                    params={n: params[n] for n in order}, config={n: config[n] for n in order}, raw=raw)
+
+
+def _sim_control_dt(sim_section: dict, path: str) -> float:
+    """``hand_sim_node.physics.control_dt`` of the scenario (validated by the simulator's own
+    parameter class), before the controllers that take it are validated."""
+    merged = deep_merge(load_node_defaults('hand_sim_node'), sim_section)
+    return float(validate_node_parameters('hand_sim_node', merged, path, 'hand_sim_node')
+                 ['SimConfig'].physics.control_dt)

@@ -30,14 +30,46 @@ _Loader.add_implicit_resolver(
     list('-+0123456789.'))
 
 
+def _duplicate_key(node, path: str = ''):
+    """``(dotted key, first line, second line)`` of the first key given twice in one mapping of
+    the composed YAML ``node`` (PyYAML keeps the last one silently), or None."""
+    if isinstance(node, yaml.MappingNode):
+        seen: dict = {}
+        for key_node, value_node in node.value:
+            key = str(key_node.value) if isinstance(key_node, yaml.ScalarNode) else repr(key_node.value)
+            full = f'{path}.{key}' if path else key
+            if key in seen:
+                return full, seen[key] + 1, key_node.start_mark.line + 1
+            seen[key] = key_node.start_mark.line
+            found = _duplicate_key(value_node, full)
+            if found:
+                return found
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            found = _duplicate_key(item, f'{path}[{i}]')
+            if found:
+                return found
+    return None
+
+
 def load_yaml(path: str | os.PathLike) -> dict:
-    """Read a YAML mapping from ``path``; ConfigError (key ``<file>``) if missing or malformed."""
+    """Read a YAML mapping from ``path``; ConfigError (naming the file) if it is missing, not
+    UTF-8 text, malformed, not a mapping, or gives a key twice in one mapping (the key)."""
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise ConfigError('<file>', 'file not found', source=path)
     try:
         with open(path, encoding='utf-8') as fh:
-            data = yaml.load(fh, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+            text = fh.read()
+    except UnicodeDecodeError as exc:
+        raise ConfigError('<file>', f'not a UTF-8 text file (byte {exc.object[exc.start]:#04x} at '
+                          f'offset {exc.start})', source=path) from None
+    try:
+        dup = _duplicate_key(yaml.compose(text, Loader=_Loader))  # noqa: S506 - a SafeLoader subclass
+        if dup:
+            raise ConfigError(dup[0], f'given twice (lines {dup[1]} and {dup[2]}); give each key once',
+                              source=path)
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         raise ConfigError('<file>', f'malformed YAML: {exc}', source=path) from None
     if data is None:
@@ -46,6 +78,12 @@ def load_yaml(path: str | os.PathLike) -> dict:
         raise ConfigError('<file>', f'top level must be a mapping, got {type(data).__name__}',
                           source=path)
     return data
+
+
+def parse_scalar(text: str):
+    """A value given on a command line (``--set key=VALUE``) read as the same YAML scalar or
+    flow collection a config file would hold: ``1e6`` is a number (YAML 1.2), ``[1, 2]`` a list."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
 
 
 def _check_value(key: str, value: Any, default: Any, source: str | None) -> Any:
