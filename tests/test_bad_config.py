@@ -107,3 +107,125 @@ def test_a_good_model_file_passes_the_same_validation(tmp_path):
     assert scenario.sim_config.model_file == str(model)
     assert scenario.params['hand_sim_node']['model_file'] == str(model)
     assert load_scenario('contact_10k').params['hand_sim_node']['model_file'] == ''
+
+
+# --------------------------------------------------------------- config edges (issue 14, item 5)
+def _no_traceback(out):
+    msg = out.stdout + out.stderr
+    assert 'Traceback' not in msg, msg
+    return msg
+
+
+def test_binary_scenario_file_is_refused_naming_it(tmp_path):
+    path = tmp_path / 'binary.yaml'
+    path.write_bytes(bytes(range(256)) * 4)
+    out = _run('finger_bringup.graph', path, ['--run-dir', str(tmp_path / 'run')])
+    msg = _no_traceback(out)
+    assert out.returncode == 2, msg
+    assert str(path) in msg and 'not a UTF-8 text file' in msg, msg
+    assert not (tmp_path / 'run').exists()
+
+
+def test_duplicate_yaml_key_is_refused_naming_it(tmp_path):
+    path = tmp_path / 'dup.yaml'
+    path.write_text('duration: 1.0\nhand_sim_node:\n  environment:\n    stiffness: 10000.0\n'
+                    '    friction: 0.2\n    stiffness: 80000.0\n')
+    out = _run('finger_bringup.graph', path, ['--run-dir', str(tmp_path / 'run')])
+    msg = _no_traceback(out)
+    assert out.returncode == 2, msg
+    assert str(path) in msg and 'hand_sim_node.environment.stiffness: given twice (lines 4 and 6)' in msg, msg
+
+
+def test_duplicate_key_in_a_node_defaults_file_is_refused(tmp_path):
+    """The node YAML files go through the same loader (finger_core.config.load_yaml)."""
+    from finger_core.config import load_yaml
+    from finger_core.errors import ConfigError
+    path = tmp_path / 'ik_solver.yaml'
+    path.write_text('ik_solver:\n  ros__parameters:\n    tolerance: 1.0e-6\n    tolerance: 1.0e-3\n')
+    with pytest.raises(ConfigError) as exc:
+        load_yaml(path)
+    assert exc.value.key == 'ik_solver.ros__parameters.tolerance' and exc.value.source == str(path)
+
+
+@pytest.mark.integration
+def test_bad_node_parameter_on_the_command_line_exits_2(tmp_path):
+    out = subprocess.run([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--duration', '0.5',
+                          '--run-dir', str(tmp_path / 'run'), '-p', 'hand_sim_node:watchdog.timeout:=-5.0'],
+                         capture_output=True, text=True, timeout=180, env=ros_env(unique_domain_id()))
+    msg = _no_traceback(out)
+    assert out.returncode == 2, msg
+    assert 'invalid configuration' in msg and '-p hand_sim_node:watchdog.timeout:=-5.0' in msg, msg
+    assert 'watchdog.timeout' in msg.split('refused its parameters', 1)[1], msg
+
+
+def test_set_values_are_read_as_yaml_numbers_and_errors_name_the_flag():
+    from finger_bringup.scenario import load_scenario, parse_set
+    from finger_core.errors import ConfigError
+    sets = parse_set(['hand_sim_node.tendons.stiffness=1e6', 'impedance_controller.desired_force=[-3, 6e0, 0]'])
+    assert sets == {'hand_sim_node': {'tendons': {'stiffness': 1e6}},
+                    'impedance_controller': {'desired_force': [-3, 6.0, 0]}}
+    sc = load_scenario('contact_10k', flagged=sets)
+    assert sc.sim_config.tendons.stiffness == 1e6
+    with pytest.raises(ConfigError) as exc:
+        load_scenario('contact_10k', flagged=parse_set(['hand_sim_node.tendons.stiffness=stiff']))
+    assert exc.value.source == '--set' and exc.value.key == 'hand_sim_node.tendons.stiffness'
+    # an error in the file itself still names the file, with --set given too
+    with pytest.raises(ConfigError) as exc:
+        load_scenario('contact_10k', {'hand_sim_node': {'environment': {'stiffness': -1.0}}},
+                      flagged=parse_set(['hand_sim_node.tendons.stiffness=1e6']))
+    assert exc.value.source.endswith('contact_10k.yaml')
+    with pytest.raises(ConfigError) as exc:
+        parse_set(['hand_sim_node.tendons.stiffness'])
+    assert exc.value.source == '--set'
+
+
+def test_report_set_flag_takes_1e6_and_names_itself(tmp_path):
+    base = [sys.executable, '-m', 'finger_bringup.report', '--scenarios', 'free_space', '--controllers',
+            'adaptive', '--no-plots', '--out', str(tmp_path / 'out')]
+    bad = subprocess.run(base + ['--set', 'hand_sim_node.tendons.stiffness=stiff'],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and '--set: hand_sim_node.tendons.stiffness' in bad.stderr, bad.stderr
+    good = subprocess.run(base + ['--set', 'hand_sim_node.environment.stiffness=1e4'],
+                          capture_output=True, text=True, timeout=300)
+    assert good.returncode == 0, good.stdout + good.stderr
+
+
+def test_controller_control_dt_other_than_the_simulators_is_refused(tmp_path):
+    path = tmp_path / 'dt.yaml'
+    path.write_text('duration: 1.0\nhand_sim_node:\n  physics: {control_dt: 0.002}\n'
+                    'tendon_controller:\n  control_dt: 0.001\n')
+    out = _run('finger_bringup.graph', path, ['--run-dir', str(tmp_path / 'run')])
+    msg = _no_traceback(out)
+    assert out.returncode == 2 and str(path) in msg, msg
+    assert 'tendon_controller.control_dt: must equal hand_sim_node.physics.control_dt (0.002 s)' in msg, msg
+
+
+@pytest.mark.integration
+def test_two_sigints_stop_the_runner_without_a_traceback(tmp_path):
+    import signal
+    from rosgraph import wait_for
+    proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
+                             '--real-time-factor', '0.2', '--duration', '3600', '--run-dir', str(tmp_path / 'run')],
+                            env=ros_env(unique_domain_id()), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    lines = []
+    try:
+        def up():
+            lines.append(proc.stdout.readline())
+            return 'all nodes up' in lines[-1] or proc.poll() is not None
+        wait_for(up, 180, message='all nodes up')
+        log = tmp_path / 'run' / 'hand_sim_node.log'
+        size = log.stat().st_size
+        proc.send_signal(signal.SIGINT)
+        # the runner is stopping the nodes (the simulator logs its shutdown): Ctrl-C again
+        wait_for(lambda: log.stat().st_size > size or proc.poll() is not None, 30, message='the stop')
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    text = ''.join(lines) + out
+    assert proc.returncode == 130, text
+    assert 'Traceback' not in text and 'KeyboardInterrupt' not in text, text
+    assert 'interrupted: all nodes stopped' in text, text

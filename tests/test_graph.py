@@ -109,6 +109,80 @@ def test_two_graph_runs_are_bit_identical(graph_runs):
         assert np.array_equal(x.view(np.uint64), y.view(np.uint64)), name
 
 
+def _bag_arrays(messages, dt_ns):
+    """Per loop topic, ``{step: values}`` with step = stamp // control_dt."""
+    def key(m):
+        return (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) // dt_ns
+    vec = {'/joint_states': lambda m: m.position, '/tendon_commands': lambda m: m.position,
+           '/joint_reference': lambda m: m.position,
+           '/fingertip_reference': lambda m: (m.point.x, m.point.y, m.point.z),
+           '/fingertip_wrench': lambda m: (m.wrench.force.x, m.wrench.force.y, m.wrench.force.z)}
+    return {t: {key(m): np.array(vec[t](m)) for m in msgs} for t, msgs in messages.items()}
+
+
+def test_control_dt_set_once_reaches_every_node_graph_equals_embedded(tmp_path):
+    """issue 13: ``hand_sim_node.physics.control_dt: 0.002`` in a scenario is every node's
+    period: the controllers' parameter files carry it, and the lockstep graph equals the
+    embedded runner to the bit at 2 ms."""
+    import yaml
+    from finger_bringup.embedded import run_embedded
+    from finger_bringup.scenario import load_scenario, scenario_path
+    raw = yaml.safe_load(open(scenario_path(SCENARIO), encoding='utf-8'))
+    raw['name'] = 'contact_10k_2ms'
+    raw['duration'] = DURATION
+    raw.setdefault('hand_sim_node', {})['physics'] = {'control_dt': 0.002}
+    path = tmp_path / 'contact_10k_2ms.yaml'
+    path.write_text(yaml.safe_dump(raw))
+    bag, run = tmp_path / 'bag', tmp_path / 'run'
+    out = subprocess.run([sys.executable, '-m', 'finger_bringup.graph', str(path), '--record', str(bag),
+                          '--run-dir', str(run)], env=ros_env(unique_domain_id()), capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stdout + out.stderr
+    for node in ('impedance_controller', 'tendon_controller'):
+        params = yaml.safe_load((run / 'params' / f'{node}.yaml').read_text())[node]['ros__parameters']
+        assert params['control_dt'] == 0.002, node
+    got = _bag_arrays(bag_messages(bag, TOPICS), 2_000_000)
+    ts = run_embedded(load_scenario(str(path)))
+    n = ts.n
+    assert n == int(round(DURATION / 0.002)) + 1 and sorted(got['/joint_states']) == list(range(n))
+    for topic, col in (('/joint_states', 'theta_e'), ('/fingertip_wrench', 'fe'), ('/tendon_commands', 'cmd'),
+                       ('/fingertip_reference', 'xr'), ('/joint_reference', 'theta_r')):
+        steps = sorted(k for k in got[topic] if k < n)
+        assert len(steps) >= n - 1, topic
+        g = np.array([got[topic][k] for k in steps])
+        e = ts[col][steps]
+        assert np.array_equal(g.view(np.uint64), e.view(np.uint64)), topic
+    assert np.max(np.abs(ts['fe'])) > 1.0   # it made contact
+
+
+def test_default_placement_follows_the_scenarios_trajectory():
+    """issue 13: the surface is placed where the scenario's own trajectory is at the paper's
+    contact time (0.48 s of 0.5 s), not where the paper's trajectory would be; an explicit
+    placement and the paper's scenarios stay as they are."""
+    from finger_bringup.scenario import load_scenario
+    from hand_sim_node.sim_config import PlacementConfig, tip_on_min_jerk
+    paper = load_scenario(SCENARIO)
+    assert paper.sim_config.environment.placement == PlacementConfig()
+    theta_final = [0.0, -0.3, -1.1]
+    moved = load_scenario(SCENARIO, {'impedance_controller': {'trajectory': {'theta_final': theta_final}}})
+    tip = np.array(moved.sim_config.environment.placement.tip_at_contact)
+    np.testing.assert_allclose(tip, tip_on_min_jerk(0.48, theta_final), atol=1e-12)
+    assert np.linalg.norm(tip - np.array(PlacementConfig().tip_at_contact)) > 1e-3
+    slow = load_scenario(SCENARIO, {'impedance_controller': {'trajectory': {'duration': 1.0}}})
+    np.testing.assert_allclose(slow.sim_config.environment.placement.tip_at_contact,
+                               tip_on_min_jerk(0.96, duration=1.0), atol=1e-12)
+    given = load_scenario(SCENARIO, {'impedance_controller': {'trajectory': {'theta_final': theta_final}},
+                                     'hand_sim_node': {'environment': {'placement': {
+                                         'tip_at_contact': [0.05, 0.07, 0.0]}}}})
+    assert given.sim_config.environment.placement.tip_at_contact == (0.05, 0.07, 0.0)
+    # the run reaches the surface at the paper's contact time of the new trajectory
+    from finger_bringup.embedded import run_embedded
+    ts = run_embedded(load_scenario(SCENARIO, {'duration': 0.7, 'impedance_controller': {
+        'trajectory': {'theta_final': theta_final}}}))
+    first = int(np.argmax(ts['contact'] > 0))
+    assert ts['contact'][first] > 0 and 0.40 < ts['t'][first] < 0.60, ts['t'][first]
+
+
 @pytest.mark.parametrize('victim', ['hand_sim_node', 'impedance_controller', 'ik_solver', 'tendon_controller'])
 def test_killing_a_node_fails_the_runner_naming_it(victim, tmp_path):
     domain = unique_domain_id()

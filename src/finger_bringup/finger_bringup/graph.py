@@ -219,7 +219,9 @@ class GraphRunner:
             if [p.spec.name for p in dead] == ['hand_sim_node'] and dead[0].popen.returncode == 0:
                 return  # a very short scenario already finished
             if dead:
-                raise GraphError(self._death_report(dead), code=2 if _is_startup_config_error(dead) else 1)
+                if _is_startup_config_error(dead):
+                    raise GraphError(self._config_refusal(dead), code=2)
+                raise GraphError(self._death_report(dead))
             missing = want - self.node_names()
             if not missing:
                 self.log('[graph] all nodes up: ' + ', '.join(
@@ -242,6 +244,16 @@ class GraphRunner:
             parts.append(f'node {p.spec.name} {how}' + (f': {reason}' if reason else '')
                          + f'; last lines of {p.log_path}:\n{p.tail()}')
         return '\n'.join(parts)
+
+    def _config_refusal(self, dead: list[Proc]) -> str:
+        """A node refused its parameters (status 2): which, why, and what it was given."""
+        parts = []
+        for p in dead:
+            given = [a for a in self.extra_params.get(p.spec.name, [])]
+            src = (f' (-p {p.spec.name}:' + f', -p {p.spec.name}:'.join(given) + ')') if given else ''
+            parts.append(f'node {p.spec.name} refused its parameters{src}: '
+                         f'{p.reason() or "see " + p.log_path}')
+        return 'invalid configuration: ' + '; '.join(parts)
 
     def _respawn(self, proc: Proc, argv: list[str]) -> Proc:
         self.procs.remove(proc)
@@ -300,7 +312,7 @@ class GraphRunner:
                 return 0
             if any(p.popen.returncode == 2 for p in dead):
                 # status 2 is a node refusing its configuration: restarting it cannot help
-                self.log(f'[graph] ERROR: {self._death_report(dead)}')
+                self.log(f'[graph] ERROR: {self._config_refusal([p for p in dead if p.popen.returncode == 2])}')
                 return 2
             if dead:
                 if all(p is not sim and p.popen.returncode != 0 for p in dead) and \
