@@ -85,6 +85,7 @@ def other_graph(node, timeout: float = 2.0, names: set[str] | None = None,
     Returns ``(sorted node names, {topic: [publishing node names]})``, both empty if nothing
     was seen. Discovery takes a moment, so it polls; once something is seen it goes on until
     nothing new has appeared for 2 s (6 s at most), to name the rest of the other graph."""
+    probes = names is None     # a subset of the graph (--nodes) expects other runners' probes
     names = own_node_names() if names is None else names
     me = node.get_name()
     deadline = time.monotonic() + timeout
@@ -92,7 +93,7 @@ def other_graph(node, timeout: float = 2.0, names: set[str] | None = None,
     first = None
     while True:
         nodes = sorted({f'{ns.rstrip("/")}/{n}' for n, ns in node.get_node_names_and_namespaces()
-                        if n != me and (n in names or n.startswith(PROBE_PREFIX))})
+                        if n != me and (n in names or (probes and n.startswith(PROBE_PREFIX)))})
         pubs = {}
         for topic in topics:
             who = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}'
