@@ -8,6 +8,20 @@ validated by the nodes' own parameter dataclasses *before* anything starts, so a
 out-of-range value is refused with the file and the key; the graph runner hands the same
 merged parameters to the node processes and the embedded runner builds the same cores
 from them.
+
+Set once, reaching every node:
+
+* ``hand_sim_node.physics.control_dt`` is also the ``control_dt`` parameter of the
+  controllers that step at the simulator's period (``CONTROL_DT_NODES``); a scenario that
+  gives one of them another ``control_dt`` is refused.
+* the surface's default placement (``environment.placement.tip_at_contact``) is where the
+  desired trajectory reaches the paper's contact time, 0.48 s of the 0.5 s motion: when a
+  scenario changes ``impedance_controller.trajectory`` and gives no placement, that is the
+  point of the scenario's own trajectory at ``t_start + 0.96 duration``, so the finger meets
+  the surface as in the paper. The paper's scenarios keep the default placement unchanged.
+
+Command-line overrides (``--set section.key=value``, :func:`parse_set`) are read as the same
+YAML a scenario file holds (``1e6`` is a number) and an error in one names ``--set``.
 """
 from __future__ import annotations
 
