@@ -191,6 +191,51 @@ def bag_messages(bag_dir, topics) -> dict[str, list]:
     return out
 
 
+class GraphProcess:
+    """``python -m finger_bringup.graph <args>`` in the background, its output collected line
+    by line (``lines``, ``text``); ``pid_of(node)`` from its 'all nodes up' line."""
+
+    def __init__(self, args, env):
+        import threading
+        self.proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', *map(str, args)], env=env,
+                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=lambda: self.lines.extend(iter(self.proc.stdout.readline, '')),
+                                        daemon=True)
+        self._reader.start()
+
+    @property
+    def text(self) -> str:
+        return ''.join(self.lines)
+
+    def wait_up(self, timeout: float = 180):
+        wait_for(lambda: 'all nodes up' in self.text or self.proc.poll() is not None, timeout,
+                 message='all nodes up')
+        assert 'all nodes up' in self.text, self.text
+
+    def pid_of(self, node: str) -> int:
+        import re
+        up = next(line for line in self.lines if 'all nodes up' in line)
+        return int(re.search(rf'{node} \(pid (\d+)\)', up).group(1))
+
+    def finish(self, timeout: float = 300) -> int:
+        """Wait for the runner's end (killed after ``timeout`` s); its exit status."""
+        try:
+            self.proc.wait(timeout)
+        finally:
+            if self.proc.poll() is None:
+                self.proc.kill()
+                self.proc.wait()
+        self._reader.join(10)
+        return self.proc.returncode
+
+    def stop(self) -> int:
+        """SIGINT (Ctrl-C) the runner if it still runs, and wait for its end."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        return self.finish(60)
+
+
 def node_argv(package: str, exe: str, params_file: str | None = None, *params: str) -> list[str]:
     argv = [executable(package, exe), '--ros-args']
     if params_file:

@@ -126,14 +126,21 @@ def test_binary_scenario_file_is_refused_naming_it(tmp_path):
     assert not (tmp_path / 'run').exists()
 
 
-def test_duplicate_yaml_key_is_refused_naming_it(tmp_path):
-    path = tmp_path / 'dup.yaml'
-    path.write_text('duration: 1.0\nhand_sim_node:\n  environment:\n    stiffness: 10000.0\n'
-                    '    friction: 0.2\n    stiffness: 80000.0\n')
+def _refused(tmp_path, text: str) -> str:
+    """The graph runner's output for scenario ``text``: refused (2), naming the file, no traceback."""
+    path = tmp_path / 'bad.yaml'
+    path.write_text(text)
     out = _run('finger_bringup.graph', path, ['--run-dir', str(tmp_path / 'run')])
     msg = _no_traceback(out)
-    assert out.returncode == 2, msg
-    assert str(path) in msg and 'hand_sim_node.environment.stiffness: given twice (lines 4 and 6)' in msg, msg
+    assert out.returncode == 2 and str(path) in msg, msg
+    assert not (tmp_path / 'run').exists()
+    return msg
+
+
+def test_duplicate_yaml_key_is_refused_naming_it(tmp_path):
+    msg = _refused(tmp_path, 'duration: 1.0\nhand_sim_node:\n  environment:\n    stiffness: 10000.0\n'
+                             '    friction: 0.2\n    stiffness: 80000.0\n')
+    assert 'hand_sim_node.environment.stiffness: given twice (lines 4 and 6)' in msg, msg
 
 
 def test_duplicate_key_in_a_node_defaults_file_is_refused(tmp_path):
@@ -191,41 +198,27 @@ def test_report_set_flag_takes_1e6_and_names_itself(tmp_path):
 
 
 def test_controller_control_dt_other_than_the_simulators_is_refused(tmp_path):
-    path = tmp_path / 'dt.yaml'
-    path.write_text('duration: 1.0\nhand_sim_node:\n  physics: {control_dt: 0.002}\n'
-                    'tendon_controller:\n  control_dt: 0.001\n')
-    out = _run('finger_bringup.graph', path, ['--run-dir', str(tmp_path / 'run')])
-    msg = _no_traceback(out)
-    assert out.returncode == 2 and str(path) in msg, msg
+    msg = _refused(tmp_path, 'duration: 1.0\nhand_sim_node:\n  physics: {control_dt: 0.002}\n'
+                             'tendon_controller:\n  control_dt: 0.001\n')
     assert 'tendon_controller.control_dt: must equal hand_sim_node.physics.control_dt (0.002 s)' in msg, msg
 
 
 @pytest.mark.integration
 def test_two_sigints_stop_the_runner_without_a_traceback(tmp_path):
     import signal
-    from rosgraph import wait_for
-    proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', 'contact_10k', '--mode', 'realtime',
-                             '--real-time-factor', '0.2', '--duration', '3600', '--run-dir', str(tmp_path / 'run')],
-                            env=ros_env(unique_domain_id()), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
-    lines = []
+    from rosgraph import GraphProcess, wait_for
+    run = GraphProcess(['contact_10k', '--mode', 'realtime', '--real-time-factor', '0.2', '--duration', '3600',
+                        '--run-dir', tmp_path / 'run'], ros_env(unique_domain_id()))
     try:
-        def up():
-            lines.append(proc.stdout.readline())
-            return 'all nodes up' in lines[-1] or proc.poll() is not None
-        wait_for(up, 180, message='all nodes up')
+        run.wait_up()
         log = tmp_path / 'run' / 'hand_sim_node.log'
         size = log.stat().st_size
-        proc.send_signal(signal.SIGINT)
+        run.proc.send_signal(signal.SIGINT)
         # the runner is stopping the nodes (the simulator logs its shutdown): Ctrl-C again
-        wait_for(lambda: log.stat().st_size > size or proc.poll() is not None, 30, message='the stop')
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
+        wait_for(lambda: log.stat().st_size > size or run.proc.poll() is not None, 30, message='the stop')
+        run.proc.send_signal(signal.SIGINT)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    text = ''.join(lines) + out
-    assert proc.returncode == 130, text
-    assert 'Traceback' not in text and 'KeyboardInterrupt' not in text, text
-    assert 'interrupted: all nodes stopped' in text, text
+        code = run.finish(60)
+    assert code == 130, run.text
+    assert 'Traceback' not in run.text and 'KeyboardInterrupt' not in run.text, run.text
+    assert 'interrupted: all nodes stopped' in run.text, run.text

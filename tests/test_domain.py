@@ -7,63 +7,26 @@
 * a foreign publisher appearing on a loop topic during a run ends the run non-zero, and the
   runner repeats the simulator's reason (the topic and the foreign node).
 """
+import json
 import re
-import signal
 import subprocess
 import sys
-import threading
 
 import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from rosgraph import Probe, bag_messages, ros_env, unique_domain_id, wait_for
+from rosgraph import GraphProcess, Probe, bag_messages, ros_env, unique_domain_id
 
 pytestmark = pytest.mark.integration
 
 GRAPH = [sys.executable, '-m', 'finger_bringup.graph']
 
 
-class Run:
-    """A graph runner in the background, its output collected line by line."""
-
-    def __init__(self, args, env):
-        self.proc = subprocess.Popen(GRAPH + [str(a) for a in args], env=env, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True)
-        self.lines: list[str] = []
-        self._reader = threading.Thread(target=lambda: self.lines.extend(iter(self.proc.stdout.readline, '')),
-                                        daemon=True)
-        self._reader.start()
-
-    @property
-    def text(self) -> str:
-        return ''.join(self.lines)
-
-    def wait_up(self, timeout=180):
-        wait_for(lambda: 'all nodes up' in self.text or self.proc.poll() is not None, timeout,
-                 message='all nodes up')
-        assert 'all nodes up' in self.text, self.text
-
-    def finish(self, timeout=300) -> int:
-        try:
-            self.proc.wait(timeout)
-        finally:
-            if self.proc.poll() is None:
-                self.proc.kill()
-                self.proc.wait()
-        self._reader.join(10)
-        return self.proc.returncode
-
-    def stop(self) -> int:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-        return self.finish(60)
-
-
 def test_second_graph_on_a_busy_domain_is_refused_naming_the_nodes(tmp_path):
     domain = unique_domain_id()
     env = ros_env(domain)
-    first = Run(['contact_10k', '--mode', 'realtime', '--real-time-factor', '0.2', '--duration', '3600',
+    first = GraphProcess(['contact_10k', '--mode', 'realtime', '--real-time-factor', '0.2', '--duration', '3600',
                  '--max-restarts', '0', '--run-dir', tmp_path / 'first'], env)
     try:
         first.wait_up()
@@ -93,7 +56,7 @@ def _steps(msgs):
 
 def test_domain_auto_runs_two_graphs_side_by_side(tmp_path):
     env = ros_env(unique_domain_id())   # both would share this one without --domain auto
-    runs = [Run(['contact_10k', '--duration', '0.7', '--domain', 'auto', '--record', tmp_path / f'bag{i}',
+    runs = [GraphProcess(['contact_10k', '--duration', '0.7', '--domain', 'auto', '--record', tmp_path / f'bag{i}',
                  '--run-dir', tmp_path / f'run{i}'], env) for i in (0, 1)]
     codes = [r.finish(600) for r in runs]
     for r, c in zip(runs, codes):
@@ -102,10 +65,15 @@ def test_domain_auto_runs_two_graphs_side_by_side(tmp_path):
     assert domains[0] != domains[1] and str(domains[0]) != env['ROS_DOMAIN_ID'] != str(domains[1])
     topics = ['/joint_states', '/fingertip_wrench', '/tendon_commands']
     bags = [bag_messages(tmp_path / f'bag{i}', topics) for i in (0, 1)]
-    for got in bags:
+    for i, got in enumerate(bags):
         # each graph alone on its domain: exactly one state per step, nothing of the other
         assert _steps(got['/joint_states']) == list(range(701))
         assert _steps(got['/fingertip_wrench']) == list(range(701))
+        # the sidecar of the bag says who published: the graph's own nodes only
+        side = json.loads((tmp_path / f'bag{i}' / 'publishers.json').read_text())
+        assert side['ros_domain'] == domains[i]
+        assert side['publishers']['/joint_states'] == ['/hand_sim_node']
+        assert side['publishers']['/tendon_commands'] == ['/tendon_controller']
     for t in topics:
         a = np.array([m.position if t != '/fingertip_wrench' else
                       (m.wrench.force.x, m.wrench.force.y, m.wrench.force.z) for m in bags[0][t]])
@@ -118,7 +86,7 @@ def test_foreign_publisher_during_a_run_fails_it_repeating_the_reason(tmp_path):
     # the simulator's watch on the loop topics' publishers (hand_sim_node.publisher_watch)
     pytest.importorskip('hand_sim_node.publisher_watch')
     domain = unique_domain_id()
-    run = Run(['contact_10k', '--mode', 'realtime', '--real-time-factor', '0.2', '--duration', '3600',
+    run = GraphProcess(['contact_10k', '--mode', 'realtime', '--real-time-factor', '0.2', '--duration', '3600',
                '--max-restarts', '0', '--run-dir', tmp_path / 'run'], ros_env(domain))
     try:
         run.wait_up()

@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pytest
 
-from rosgraph import bag_messages, ros_env, unique_domain_id, wait_for
+from rosgraph import GraphProcess, bag_messages, ros_env, unique_domain_id
 
 pytestmark = pytest.mark.integration
 
@@ -185,29 +185,15 @@ def test_default_placement_follows_the_scenarios_trajectory():
 
 @pytest.mark.parametrize('victim', ['hand_sim_node', 'impedance_controller', 'ik_solver', 'tendon_controller'])
 def test_killing_a_node_fails_the_runner_naming_it(victim, tmp_path):
-    domain = unique_domain_id()
-    argv = [sys.executable, '-m', 'finger_bringup.graph', SCENARIO, '--duration', '600',
-            '--mode', 'realtime', '--max-restarts', '0', '--run-dir', str(tmp_path / 'run')]
-    proc = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    lines = []
+    run = GraphProcess([SCENARIO, '--duration', '600', '--mode', 'realtime', '--max-restarts', '0',
+                        '--run-dir', tmp_path / 'run'], ros_env(unique_domain_id()))
     try:
-        def up():
-            line = proc.stdout.readline()
-            lines.append(line)
-            return 'all nodes up' in line or proc.poll() is not None
-        wait_for(up, 120, message='all nodes up')
-        m = re.search(rf'{victim} \(pid (\d+)\)', lines[-1])
-        assert m, ''.join(lines)
-        os.kill(int(m.group(1)), signal.SIGKILL)
-        out, _ = proc.communicate(timeout=60)
+        run.wait_up(120)
+        os.kill(run.pid_of(victim), signal.SIGKILL)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    out = ''.join(lines) + out
-    assert proc.returncode != 0, out
-    assert f'node {victim} killed by signal 9' in out, out
+        code = run.finish(60)
+    assert code != 0, run.text
+    assert f'node {victim} killed by signal 9' in run.text, run.text
 
 
 def test_runner_in_process_waits_on_the_nodes_domain(tmp_path):

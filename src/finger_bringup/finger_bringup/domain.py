@@ -139,3 +139,51 @@ def describe(domain: int, nodes: list[str], pubs: dict[str, list[str]]) -> str:
         parts.append('publishers ' + '; '.join(f'{t} by {", ".join(w)}' for t, w in sorted(pubs.items())))
     return (f'ROS domain {domain} already has another graph on it ({"; ".join(parts)}): '
             'stop it, or run on another domain (--domain N, or --domain auto for a free one)')
+
+
+def choose_domain(arg: str | None, env: dict) -> bool:
+    """Apply the runner's ``--domain`` to ``env`` (``ROS_DOMAIN_ID``): None keeps it, a number
+    sets it, ``auto`` locks a free one (:func:`lock_free_domain`, which also looked at it).
+    Returns whether the runner must still look at the domain; ValueError for a bad value."""
+    if arg == 'auto':
+        try:
+            env['ROS_DOMAIN_ID'] = str(lock_free_domain(lambda d: domain_is_free(d, env)))
+        except RuntimeError as exc:
+            raise ValueError(f'--domain auto: {exc}') from None
+        return False
+    if arg is not None:
+        if not arg.isdigit() or not 0 <= int(arg) <= 232:
+            raise ValueError(f"bad --domain {arg!r}: expected 0..232 or 'auto'")
+        env['ROS_DOMAIN_ID'] = arg
+    return True
+
+
+class PublisherLedger:
+    """Which nodes published on which of ``topics`` during a run, sampled from the ROS graph
+    (``sample`` at most once per ``period`` s), written as a sidecar (``publishers.json``)
+    next to the run's logs and in its bag directory."""
+
+    def __init__(self, node, topics, period: float = 1.0):
+        self.node, self.topics, self.period = node, tuple(topics), period
+        self.seen: dict[str, set[str]] = {t: set() for t in self.topics}
+        self._last = -float('inf')
+
+    def sample(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if self.node is None or (not force and now - self._last < self.period):
+            return
+        self._last = now
+        me = self.node.get_name()
+        for t in self.topics:
+            self.seen[t] |= {f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                             for i in self.node.get_publishers_info_by_topic(t) if i.node_name != me}
+
+    def write(self, directories, domain: int) -> None:
+        import json
+        text = json.dumps({'ros_domain': domain,
+                           'publishers': {t: sorted(n) for t, n in self.seen.items() if n}},
+                          indent=2, sort_keys=True)
+        for d in directories:
+            if d and os.path.isdir(d):
+                with open(os.path.join(d, 'publishers.json'), 'w', encoding='utf-8') as fh:
+                    fh.write(text + '\n')

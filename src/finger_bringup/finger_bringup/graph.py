@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 from finger_core.errors import ConfigError
 
-from .domain import LOOP_TOPICS, PROBE_PREFIX, describe, domain_is_free, lock_free_domain, other_graph
+from .domain import LOOP_TOPICS, PROBE_PREFIX, PublisherLedger, choose_domain, describe, other_graph
 from .graph_spec import (GRAPH, RECORDER, RECORDER_DISK_FULL_STATUS, NodeSpec, scenario_overrides,
                          startup_parameters)
 from .scenario import Scenario, load_scenario
@@ -125,6 +125,8 @@ class GraphRunner:
         self._hurry = False
         self._probe = None
         self._ctx = None
+        #: which nodes published on the graph's topics (publishers.json in the run dir and bag)
+        self.ledger: PublisherLedger | None = None
 
     @property
     def domain(self) -> int:
@@ -165,10 +167,16 @@ class GraphRunner:
         self._ctx = Context()
         rclpy.init(context=self._ctx, domain_id=self.domain)
         self._probe = rclpy.create_node(f'{PROBE_PREFIX}{os.getpid()}', context=self._ctx)
+        from .recorder import GRAPH_TOPICS
+        self.ledger = PublisherLedger(self._probe, GRAPH_TOPICS)
         return self._probe
 
     def _close_probe(self):
         import rclpy
+        if self.ledger is not None:
+            self.ledger.sample(force=True)
+            self.ledger.write([self.run_dir, self.record], self.domain)
+            self.ledger = None
         if self._probe is not None:
             self._probe.destroy_node()
             self._probe = None
@@ -320,6 +328,8 @@ class GraphRunner:
                     continue
                 self.log(f'[graph] ERROR: {self._death_report(dead)}')
                 return 1
+            if self.ledger is not None:
+                self.ledger.sample()
             time.sleep(poll)
 
     def hurry(self):
@@ -339,6 +349,8 @@ class GraphRunner:
         """SIGINT the nodes, then the recorder (so it has every message); escalate to SIGTERM
         and SIGKILL if needed. Never waits more than ``grace`` + 6 s per group."""
         self._stopping = True
+        if self.ledger is not None:
+            self.ledger.sample(force=True)
         nodes = [p for p in self.procs if p.spec is not RECORDER]
         recorder = [p for p in self.procs if p.spec is RECORDER]
         try:
@@ -452,19 +464,11 @@ def main(argv=None) -> int:
     if ns.discovery:
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = ns.discovery.upper()
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    check_domain = True
-    if ns.domain == 'auto':
-        try:
-            env['ROS_DOMAIN_ID'] = str(lock_free_domain(lambda d: domain_is_free(d, env)))
-        except RuntimeError as exc:
-            print(f'[graph] ERROR: --domain auto: {exc}', file=sys.stderr)
-            return 2
-        check_domain = False   # lock_free_domain just looked
-    elif ns.domain is not None:
-        if not ns.domain.isdigit() or not 0 <= int(ns.domain) <= 232:
-            print(f"[graph] bad --domain {ns.domain!r}: expected 0..232 or 'auto'", file=sys.stderr)
-            return 2
-        env['ROS_DOMAIN_ID'] = ns.domain
+    try:
+        check_domain = choose_domain(ns.domain, env)
+    except ValueError as exc:
+        print(f'[graph] ERROR: {exc}', file=sys.stderr)
+        return 2
     mode = scenario.config['hand_sim_node']['SimNodeParams'].mode
     restarts = ns.max_restarts if ns.max_restarts is not None else (3 if mode == 'realtime' else 0)
     run_dir = ns.run_dir or tempfile.mkdtemp(prefix=f'graph_{scenario.name}_')
