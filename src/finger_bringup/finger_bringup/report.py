@@ -34,7 +34,7 @@ from .embedded import run_embedded
 from .metrics import metrics_spec
 from .plots import plot_comparison
 from .run_dir import write_run
-from .scenario import Scenario, deep_merge, list_scenarios, load_scenario
+from .scenario import Scenario, list_scenarios, load_scenario, parse_set
 
 #: the report's column order; further files in config/controllers/ follow alphabetically
 CONTROLLERS = ('adaptive', 'adaptive_paper', 'classical', 'jung', 'seraji')
@@ -144,23 +144,7 @@ def variant_description(name: str) -> str:
 
 def load_variant_scenario(scenario: str, variant: str, extra: dict | None = None) -> Scenario:
     """Scenario ``scenario`` with variant ``variant`` and then ``extra`` overrides applied."""
-    return load_scenario(scenario, deep_merge(variant_overrides(variant), extra or {}))
-
-
-def parse_set(items) -> dict:
-    """``['a.b.c=1.5', ...]`` -> ``{'a': {'b': {'c': 1.5}}}`` (values parsed as YAML)."""
-    import yaml
-    out: dict = {}
-    for item in items or ():
-        key, sep, value = item.partition('=')
-        parts = key.strip().split('.')
-        if not sep or not all(parts):
-            raise ConfigError(item, "expected 'section.key=value'", '--set')
-        node = out
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-        node[parts[-1]] = yaml.safe_load(value)
-    return out
+    return load_scenario(scenario, variant_overrides(variant), flagged=extra)   # extra: --set
 
 
 def _fmt(v) -> str:
@@ -245,7 +229,7 @@ def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = Tru
     else:
         found = list_scenarios()
         scenarios = [n for n in PAPER_ORDER if n in found] + [n for n in found if n not in PAPER_ORDER]
-    per_variant = {c: deep_merge(variant_overrides(c), overrides or {}) for c in controllers}
+    per_variant = {c: variant_overrides(c) for c in controllers}
     labels = scenario_labels(scenarios)
     results: dict = {}
     for entry, name in labels.items():
@@ -253,7 +237,7 @@ def run_report(out_dir: str, scenarios=None, controllers=None, plots: bool = Tru
         series = {}
         scenario = None
         for ctrl in controllers:
-            scenario = load_scenario(entry, per_variant[ctrl])
+            scenario = load_scenario(entry, per_variant[ctrl], flagged=overrides)   # overrides: --set
             run_dir = os.path.join(out_dir, name, ctrl)
             os.makedirs(run_dir, exist_ok=True)
             snap = os.path.join(run_dir, 'snapshot.png') if plots and ctrl == controllers[0] else None
