@@ -54,7 +54,7 @@ def loop_stiffness(scenario: Scenario, theta) -> dict:
 
 def run_point(point: dict) -> dict:
     """Run one point and return its record (``id``, ``scenario``, ``values``, ``class``, ...)."""
-    from ..report import compute_metrics
+    from ..metrics import compute_metrics
     rec = {'id': point_id(point), 'scenario': point['scenario'], 'values': point['values']}
     try:
         scenario = build_scenario(point)
