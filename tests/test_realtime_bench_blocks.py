@@ -46,7 +46,12 @@ def test_soak_with_a_recorder_kill_reports_the_gap_and_what_was_lost_outside_it(
     outside = lost_outside_gaps({'/clock': 100, '/joint_states': 101, '/tendon_commands': 0}, gaps, 1_000_000)
     assert outside == {'/clock': {'missing': 100, 'gap_steps': 100, 'lost_outside': 0},
                        '/joint_states': {'missing': 101, 'gap_steps': 100, 'lost_outside': 1},
-                       '/tendon_commands': {'missing': 0, 'gap_steps': 0, 'lost_outside': 0}}
+                       '/tendon_commands': {'missing': 0, 'gap_steps': 100, 'lost_outside': 0}}
+    # a topic the record does not list: the whole gap (start_ns..end_ns) may be missing on it
+    narrow = [dict(gaps[0], topics={'/clock': [450_000_000, 461_000_000]})]
+    assert lost_outside_gaps({'/clock': 12, '/tf': 100}, narrow, 1_000_000) == {
+        '/clock': {'missing': 12, 'gap_steps': 10, 'lost_outside': 2},
+        '/tf': {'missing': 100, 'gap_steps': 100, 'lost_outside': 0}}
     stats = {'steps': 1000, 'periods': 1000, 'missed_periods': 0, 'missed_fraction': 0.0}
     graph = {'exit': 0, 'stats': stats, 'recorded': {}, 'lost_before_recorder': {'/clock': 100},
              'gaps': gaps, 'lost_outside_gaps': {'/clock': outside['/clock']},

@@ -29,8 +29,8 @@ import sys
 from finger_core.config import load_yaml
 from finger_core.errors import ConfigError, FingerError
 
-from .graph_spec import config_dir
 from .embedded import run_embedded
+from .graph_spec import config_dir
 from .metrics import metrics_spec
 from .plots import plot_comparison
 from .run_dir import write_run

@@ -100,17 +100,19 @@ def bag_gaps(bag: str) -> list[dict]:
 
 def lost_outside_gaps(lost: dict[str, int] | None, gaps: list[dict], step_ns: int) -> dict[str, dict] | None:
     """Per topic: messages missing from the bag (published minus recorded), the steps the gaps
-    span on that topic (stamps strictly between the last one before and the first one after),
-    and the messages lost outside the gaps: missing minus spanned. Each of these topics
-    carries at most one message per step, so for the simulator's topics (one per step) the
-    figure is exact; for a controller's that skipped steps inside a gap it is a lower bound."""
+    span on that topic (stamps strictly between the topic's last one before and first one
+    after, or, for a topic the gap record does not list, strictly between the gap's
+    ``start_ns`` and ``end_ns``: all the metadata promises for it), and the messages lost
+    outside the gaps: missing minus spanned. Each of these topics carries at most one message
+    per step, so for the simulator's topics (one per step) the figure is exact; for a
+    controller's that skipped steps inside a gap it is a lower bound."""
     if lost is None:
         return None
     out = {}
     for topic, missing in lost.items():
         spanned = 0
         for gap in gaps:
-            last, first = (gap.get('topics') or {}).get(topic, (None, None))
+            last, first = (gap.get('topics') or {}).get(topic, (gap.get('start_ns'), gap.get('end_ns')))
             if last is not None and first is not None:
                 spanned += max(0, (int(first) - int(last)) // step_ns - 1)
         out[topic] = {'missing': missing, 'gap_steps': spanned, 'lost_outside': max(0, missing - spanned)}
