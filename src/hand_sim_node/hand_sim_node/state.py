@@ -7,6 +7,7 @@ offsets.
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,46 +51,49 @@ FLOAT_FIELDS = (('q', 4), ('qd', 4), ('effort', 4), ('tendon_length', 4), ('tend
 FLAG_FIELDS = (('spool_at_limit', 4), ('spool_rate_limited', 4), ('slack', 4), ('overtension', 4))
 
 
+_FLOAT_NAMES = tuple(name for name, _ in FLOAT_FIELDS)
+_FLAG_NAMES = tuple(name for name, _ in FLAG_FIELDS)
+
+
 def _slices(fields) -> tuple:
     out, i = [], 0
-    for name, n in fields:
-        out.append((name, n, slice(i, i + n)))
+    for _, n in fields:
+        out.append(slice(i, i + n))
         i += n
     return tuple(out)
 
 
 _FLOAT_SLICES = _slices(FLOAT_FIELDS)
 _FLAG_SLICES = _slices(FLAG_FIELDS)
+_N_FLOATS = _FLOAT_SLICES[-1].stop
+_N_FLAGS = _FLAG_SLICES[-1].stop
 _new_object = object.__new__
+_chain = itertools.chain.from_iterable
+
+
+def _concat(names, fields, total: int, arrays: dict) -> list:
+    """The fields ``names`` of ``arrays`` in block order, as one list of ``total`` entries."""
+    out = list(_chain(map(arrays.__getitem__, names)))
+    if len(out) != total:
+        for name, n in fields:
+            if len(arrays[name]) != n:
+                raise ValueError(f'SimState.{name} must have {n} entries, got {len(arrays[name])}')
+    return out
 
 
 def pack_state(k: int, t: float, in_contact: bool, link_contact: bool, **arrays) -> SimState:
     """A SimState from its scalars and every array field of ``FLOAT_FIELDS``/``FLAG_FIELDS``
-    by name, each a list (or tuple) of that many floats/bools; ValueError for a missing or
-    wrong-length field."""
-    floats: list = []
-    for name, n, _ in _FLOAT_SLICES:
-        v = arrays[name]
-        if len(v) != n:
-            raise ValueError(f'SimState.{name} must have {n} entries, got {len(v)}')
-        floats += v
-    flags: list = []
-    for name, n, _ in _FLAG_SLICES:
-        v = arrays[name]
-        if len(v) != n:
-            raise ValueError(f'SimState.{name} must have {n} entries, got {len(v)}')
-        flags += v
-    b = np.array(floats)
-    f = np.array(flags, dtype=bool)
+    by name, each a list (or tuple) of that many floats/bools; KeyError for a missing field,
+    ValueError for a wrong length."""
+    b = np.array(_concat(_FLOAT_NAMES, FLOAT_FIELDS, _N_FLOATS, arrays))
+    f = np.array(_concat(_FLAG_NAMES, FLAG_FIELDS, _N_FLAGS, arrays), dtype=bool)
     b.flags.writeable = False  # views taken from here on are read-only too
     f.flags.writeable = False
     # SimState(...) without the frozen dataclass __init__ (21 object.__setattr__ calls): the
     # instance is the same frozen SimState, built by filling its __dict__
     state = _new_object(SimState)
     d = state.__dict__
+    d.update(zip(_FLOAT_NAMES, map(b.__getitem__, _FLOAT_SLICES)))
+    d.update(zip(_FLAG_NAMES, map(f.__getitem__, _FLAG_SLICES)))
     d.update(k=k, t=t, in_contact=bool(in_contact), link_contact=bool(link_contact))
-    for name, _, sl in _FLOAT_SLICES:
-        d[name] = b[sl]
-    for name, _, sl in _FLAG_SLICES:
-        d[name] = f[sl]
     return state

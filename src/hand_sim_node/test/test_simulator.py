@@ -12,40 +12,7 @@ from finger_core.kinematics import coupled_joints
 from finger_core.tendons import motor_torque, nullspace_pretension, tendon_matrix
 from hand_sim_node.sim_config import SimConfig, min_jerk
 from hand_sim_node.simulator import FINGER_XML, SCENE_XML, FingerSimulator, SimState
-
-R = tendon_matrix()
-THETA_F = np.array([0.0, -0.17, -1.25])  # Section 4.2 final pose (θ1..θ3)
-
-
-def make(**sections) -> FingerSimulator:
-    return FingerSimulator(SimConfig.from_dict(sections))
-
-
-def paper_push(sim, depth=0.0, t_push=0.5, push_time=0.3):
-    """Spool command at time t: Eq. 18 of the min-jerk Section 4.2 trajectory, plus a further
-    flexion of θ3 by ``depth`` rad (blended in with min-jerk from ``t_push``) that pushes the
-    fingertip into the surface."""
-    def command(t):
-        th = THETA_F * min_jerk(t, 0.5)
-        th[2] -= depth * min_jerk(t - t_push, push_time)
-        return R.T @ th
-    return command
-
-
-def run(sim, command, steps):
-    for _ in range(steps):
-        sim.set_spool_command(command(sim.state().t))
-        sim.step()
-    return sim.state()
-
-
-def radial(sim, s):
-    """Normal force (N) and penetration (m) of the fingertip into the *undeformed* surface."""
-    r = s.fingertip - sim.surface_axis
-    r[2] = 0.0
-    dist = np.linalg.norm(r)
-    n_c = r / dist
-    return float(s.wrench_true[:3] @ n_c), sim.cylinder_radius + sim.pad_radius - dist
+from sim_helpers import R, THETA_F, along_normal, make, paper_push, radial, run
 
 
 # ---------------------------------------------------------------------------------- API
@@ -271,17 +238,6 @@ def test_free_space_trajectory_touches_the_surface_at_about_0_48_s():
     assert first is not None and 0.47 <= first <= 0.50
     s = sim.state()
     assert s.wrench_true[:3] @ sim.contact_normal > 0.0  # the environment pushes along +n
-
-
-def along_normal(sim, s):
-    """Force along n̂ (N) and penetration along n̂ (m) of the fingertip into the undeformed
-    surface: n̂ is the axis of the surface's spring, so this pair measures its stiffness."""
-    n = sim.contact_normal
-    t = np.array([n[1], -n[0], 0.0])
-    r = s.fingertip - sim.surface_axis
-    u = float(r @ t)
-    height = math.sqrt((sim.cylinder_radius + sim.pad_radius) ** 2 - u * u)
-    return float(s.wrench_true[:3] @ n), height - float(r @ n)
 
 
 @pytest.mark.parametrize('stiffness', [10000.0, 80000.0])
