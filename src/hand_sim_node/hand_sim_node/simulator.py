@@ -17,7 +17,7 @@ control period at a time:
 * ``reconfigure(new)``: the keys of ``LIVE_KEYS`` (surface and sensor) change at run time,
   every other changed key is refused (``live``).
 
-The module also re-exports the names of ``model`` (``SCENE_XML``, ``ACTUATOR_NAMES``, ...).
+The module also re-exports the paths and names of ``model`` that callers use (``__all__``).
 """
 from __future__ import annotations
 
@@ -32,9 +32,7 @@ from finger_core.tendons import tendon_displacement, tendon_matrix
 from . import environment
 from .drive import SpoolDrive
 from .live import LIVE_KEYS, check_live
-from .model import (ACTUATOR_NAMES, CONTACT_PAIR, COUPLING_EQ, COUPLING_FIT_FILE,  # noqa: F401
-                    ENV_JOINTS, FINGER_XML, FINGERTIP_SITE, HOME_KEY, LINK_BODIES, MODEL_DIR,
-                    PAD_GEOM, SCENE_XML, SURFACE_GEOM, ModelIndex, load_model, verify_model,
+from .model import (ACTUATOR_NAMES, FINGER_XML, HOME_KEY, MODEL_DIR, SCENE_XML, load_model,
                     verify_model_file)
 from .sensor import FingertipSensor
 from .sim_config import SimConfig

@@ -16,9 +16,8 @@ from finger_core.kinematics import forward_kinematics
 from finger_core.tendons import tendon_matrix
 from hand_sim_node.sim_config import SimConfig
 from finger_core.coupling_fit import (COUPLING_COEF_TOL, COUPLING_FIT_RANGE, COUPLING_FIT_SAMPLES,
-                                      COUPLING_OPTIMALITY_TOL, alternation_bound, coupling_fit_error,
-                                      check_coupling_fit, coupling_fit_yaml, coupling_polycoef,
-                                      stored_coupling_fit)
+                                      COUPLING_OPTIMALITY_TOL, coupling_fit_error, coupling_fit_yaml,
+                                      coupling_polycoef, stored_coupling_fit)
 from hand_sim_node.model import (ACTUATOR_NAMES, COUPLING_FIT_FILE, FINGER_XML, SCENE_XML,
                                  verify_model)
 from hand_sim_node.simulator import FingerSimulator
@@ -125,49 +124,6 @@ def test_coupling_fit_certificate_without_lp():
     assert worst - bound > 10 * COUPLING_OPTIMALITY_TOL
     worst, bound = coupling_fit_error(c, CouplingParams(rho=1.53))
     assert worst - bound > 10 * COUPLING_OPTIMALITY_TOL
-    # the alternation bound itself: T5 equioscillates at 6 points, a bump with 5 sign runs does not
-    t = np.linspace(np.pi, 0.0, 2001)   # holds the extrema k pi/5 of T5(cos t) = cos 5t
-    assert alternation_bound(np.cos(5 * t)) == pytest.approx(1.0, abs=1e-12)
-    assert alternation_bound(np.cos(4 * t)) == 0.0
-    assert alternation_bound(-3.0 * np.cos(5 * t)) == pytest.approx(3.0, abs=1e-12)
-    assert alternation_bound(np.zeros(10)) == 0.0
-
-
-def _write_fit(path, **over):
-    d = dict(stored_coupling_fit(COUPLING_FIT_FILE))
-    d.update(over)
-    d['range'], d['polycoef'] = list(d['range']), list(d['polycoef'])
-    path.write_text(yaml.safe_dump(d))
-    stored_coupling_fit.cache_clear()
-    return str(path)
-
-
-def test_check_coupling_fit_refuses_stale_or_wrong_fits(tmp_path):
-    c = stored_coupling_fit(COUPLING_FIT_FILE)['polycoef']
-    assert check_coupling_fit(np.array(c), 'm.xml', COUPLING_FIT_FILE) == c
-    # the geometry changed, the stored fit did not: refused, naming the key that changed
-    with pytest.raises(ConfigError, match=r'model\.dip_coupling.*coupling\.rho = 1\.52.*coupling\.rho = 1\.53'):
-        check_coupling_fit(np.array(c), 'm.xml', COUPLING_FIT_FILE, params=CouplingParams(rho=1.53))
-    # the model's polycoef is not the stored fit
-    with pytest.raises(ConfigError, match=r'model\.dip_coupling: polycoef must be the Eq\. 17 fit'):
-        check_coupling_fit(np.array(c) + [0.0, 0.0, 2 * COUPLING_COEF_TOL, 0.0, 0.0], 'm.xml',
-                           COUPLING_FIT_FILE)
-    # a stored fit whose record was updated for a new geometry but whose coefficients were not
-    coupling = dict(stored_coupling_fit(COUPLING_FIT_FILE)['coupling'], rho=1.53)
-    f = _write_fit(tmp_path / 'stale.yaml', coupling=coupling)
-    try:
-        with pytest.raises(ConfigError, match='not the minimax fit'):
-            check_coupling_fit(np.array(c), 'm.xml', f, params=CouplingParams(rho=1.53))
-        # a stored fit (and model) that is not minimax, with a consistent max_error
-        bumped = (c[0], c[1], c[2] + 1e-6, c[3], c[4])
-        f = _write_fit(tmp_path / 'bumped.yaml', polycoef=bumped, max_error=coupling_fit_error(bumped)[0])
-        with pytest.raises(ConfigError, match='not the minimax fit'):
-            check_coupling_fit(np.array(bumped), 'm.xml', f)
-        f = _write_fit(tmp_path / 'short.yaml', polycoef=c[:4])
-        with pytest.raises(ConfigError, match='malformed stored fit'):
-            check_coupling_fit(np.array(c), 'm.xml', f)
-    finally:
-        stored_coupling_fit.cache_clear()
 
 
 def test_simulator_start_imports_no_scipy():

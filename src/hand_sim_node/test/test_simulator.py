@@ -9,7 +9,7 @@ import pytest
 from finger_core.coupling import theta4_from_theta3
 from finger_core.errors import ConfigError, InputError, SimulationInstabilityError
 from finger_core.kinematics import coupled_joints
-from finger_core.tendons import motor_torque, nullspace_pretension, tendon_matrix
+from finger_core.tendons import motor_torque, nullspace_pretension
 from hand_sim_node.sim_config import SimConfig, min_jerk
 from hand_sim_node.simulator import FINGER_XML, SCENE_XML, FingerSimulator, SimState
 from sim_helpers import R, THETA_F, along_normal, make, paper_push, radial, run
