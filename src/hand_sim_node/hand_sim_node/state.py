@@ -7,7 +7,6 @@ offsets.
 """
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,12 +67,13 @@ _FLAG_SLICES = _slices(FLAG_FIELDS)
 _N_FLOATS = _FLOAT_SLICES[-1].stop
 _N_FLAGS = _FLAG_SLICES[-1].stop
 _new_object = object.__new__
-_chain = itertools.chain.from_iterable
 
 
 def _concat(names, fields, total: int, arrays: dict) -> list:
     """The fields ``names`` of ``arrays`` in block order, as one list of ``total`` entries."""
-    out = list(_chain(map(arrays.__getitem__, names)))
+    out: list = []
+    for name in names:
+        out += arrays[name]
     if len(out) != total:
         for name, n in fields:
             if len(arrays[name]) != n:
