@@ -129,3 +129,23 @@ def test_from_yaml(tmp_path):
     assert exc.value.key == 'environment.frictoin' and exc.value.source == str(p)
     p.write_text('environment:\n  stiffness: 80000.0\n')
     assert SimConfig.from_yaml(p).environment.stiffness == 80000.0
+
+
+def test_the_config_compiles_a_model_file_through_the_model_module_without_a_cycle():
+    """sim_config checks model_file with model.verify_model_file; no simulator-side module
+    imports sim_config's importer back (the old sim_config <-> simulator cycle)."""
+    import ast
+    import os
+
+    import hand_sim_node
+
+    pkg = os.path.dirname(hand_sim_node.__file__)
+
+    def imports(name):
+        tree = ast.parse(open(os.path.join(pkg, f'{name}.py'), encoding='utf-8').read())
+        return {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level == 1}
+
+    assert 'model' in imports('sim_config') and 'simulator' not in imports('sim_config')
+    assert imports('model') == set()      # model.py depends on finger_core only
+    for name in ('drive', 'environment', 'live', 'sensor', 'state', 'tendon_model'):
+        assert 'simulator' not in imports(name), name
