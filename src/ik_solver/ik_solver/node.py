@@ -21,7 +21,7 @@ from finger_ros.params import DataclassParameters
 from finger_ros.qos import DIAGNOSTICS_QOS, STATE_QOS
 from finger_ros.stage_node import StageNode
 
-from .solver import IKSolver, IKStatus
+from .solver import IKParams, IKSolver, IKStatus
 
 
 def _point(msg, topic):
@@ -37,7 +37,6 @@ _point_raw = stamped_converter(PointStamped, 3, ('', BASE_FRAME), np.array, _poi
 class IkSolverNode(StageNode):
     def __init__(self, **kwargs):
         super().__init__('ik_solver', **kwargs)
-        from .solver import IKParams
         self._params = DataclassParameters(self, IKParams, on_change=self._on_params)
         self.solver = IKSolver(self._params.value)
         self._pub = self.create_loop_publisher(JointState, '/joint_reference', STATE_QOS)
@@ -52,10 +51,7 @@ class IkSolverNode(StageNode):
         self.clamped = 0
 
     def _on_params(self, new):
-        prev = self.solver._prev if hasattr(self.solver, '_prev') else None
-        self.solver = IKSolver(new)
-        if prev is not None:
-            self.solver.reset(prev)
+        self.solver.set_params(new)
 
     def compute(self, ns, inputs):
         res = self.solver.solve(inputs['/fingertip_reference'])

@@ -127,6 +127,13 @@ class IKSolver:
         ``params.initial_seed``."""
         self._prev = self._seed(seed) if seed is not None else list(self.params.initial_seed)
 
+    def set_params(self, params: IKParams) -> None:
+        """New parameters (method, limits, tolerance, ...) while running; the warm start (the
+        last solution, clipped to the new limits) carries over."""
+        prev = self._prev
+        self.__init__(params, self.finger)
+        self.reset(prev)
+
     # -- public -------------------------------------------------------------------------
     def solve(self, x, seed=None) -> IKResult:
         """θ (4,) rad with FK(θ) = ``x`` (3,) m in finger_base, within the joint limits.

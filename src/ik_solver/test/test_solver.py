@@ -181,3 +181,18 @@ def test_custom_limits_are_respected():
     q = np.array([0.0, -1.3, -0.5])
     r = IKSolver(p).solve(coupled_forward_kinematics(q))
     assert r.status is IKStatus.CLAMPED and r.theta[1] >= -1.0
+
+
+def test_set_params_keeps_the_warm_start():
+    a, b = IKSolver(IKParams()), IKSolver(IKParams())
+    x = forward_kinematics(np.array([0.05, -0.3, -0.9, theta4_from_theta3(-0.9)]))
+    a.solve(x)
+    b.solve(x)
+    a.set_params(IKParams(tolerance=1e-10))
+    assert a.params.tolerance == 1e-10
+    y = forward_kinematics(np.array([0.06, -0.32, -0.95, theta4_from_theta3(-0.95)]))
+    ra, rb = a.solve(y), b.solve(y)
+    np.testing.assert_allclose(ra.theta, rb.theta, atol=1e-9)
+    assert ra.iterations == rb.iterations           # warm-started from the same solution
+    c = IKSolver(IKParams(tolerance=1e-10))        # a cold start needs more iterations
+    assert c.solve(y).iterations > ra.iterations

@@ -41,14 +41,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .common import ForceController, check_common, require
+from .base import ForceController, GatedLawParams
+from .common import require
 from .impedance import ImpedanceFilter, check_impedance_fields
 
 ADAPTIVE_GAINS = ('alpha1', 'beta1', 'lambda1', 'sigma1', 'sigma2', 'sigma3', 'omega_p', 'omega_v')
 
 
 @dataclass(frozen=True)
-class AdaptiveParams:
+class AdaptiveParams(GatedLawParams):
     """Gains of the adaptive impedance controller; defaults are the paper's (Section 4.1).
 
     Impedance part (Eq. 7-8): Md, Bd, Kd (3 values or a scalar, > 0) in N·s²/u, N·s/u, N/u.
@@ -57,10 +58,9 @@ class AdaptiveParams:
     ``sigma1``, ``sigma2``, ``sigma3`` (1/s) σ-modification leak rates >= 0;
     ``omega_p`` (dimensionless), ``omega_v`` (N·s/u) weights >= 0 of q = ωp e - ωv ẋ;
     ``g0`` (u), ``kp0`` (u/N), ``kv0`` (s) initial values.
-    ``length_unit`` 'mm' (paper) or 'm'; ``force_sign`` -1 (Fd, Fe on the fingertip) or +1;
-    ``discretization`` of Eq. 8, 'zoh' or 'tustin'; ``gate`` 'contact' or 'none' with
-    ``contact_on`` >= ``contact_off`` >= 0 N thresholds on |Fe| and ``rest_speed`` >= 0 m/s
-    (see module docstring). ``project``: keep kp in [0, kp_max] (u/N) and kv in [0, kv_max]
+    ``discretization`` of Eq. 8, 'zoh' or 'tustin'. ``length_unit``, ``force_sign`` and the
+    gate (``gate``, ``contact_on``, ``contact_off``, ``rest_speed``): ``base.GatedLawParams``
+    and the module docstring. ``project``: keep kp in [0, kp_max] (u/N) and kv in [0, kv_max]
     (s) (parameter projection, docs/deviations.md; False = Eq. 11 unbounded). kv_max
     defaults to 2 ms: -kv ẋ is a position offset proportional to the velocity, which
     over-corrects once kv approaches the time constant of the finger's position loop.
@@ -80,20 +80,14 @@ class AdaptiveParams:
     g0: float = 0.0
     kp0: float = 0.0
     kv0: float = 0.0
-    length_unit: str = 'mm'
-    force_sign: int = -1
     discretization: str = 'zoh'
-    gate: str = 'contact'
-    contact_on: float = 0.2
-    contact_off: float = 0.1
-    rest_speed: float = 0.001
     project: bool = True
     kp_max: float = math.inf
     kv_max: float = 0.002
 
     def __post_init__(self):
         check_impedance_fields(self)
-        check_common(self)
+        super().__post_init__()
         for k in ADAPTIVE_GAINS:
             v = getattr(self, k)
             require(math.isfinite(v) and v >= 0.0, k, 'must be finite and >= 0', v)
@@ -132,6 +126,11 @@ class AdaptiveLaw:
         self.kv = (float(p.kv0),) * 3
         self.q = (0.0, 0.0, 0.0)
         self.dx = (0.0, 0.0, 0.0)
+
+    def set_params(self, p: AdaptiveParams) -> None:
+        """New gains, keeping the states g, kp, kv."""
+        self.p = p
+        self._dt = None
 
     def _coeffs(self, dt: float):
         if dt != self._dt:
@@ -202,8 +201,10 @@ class AdaptiveImpedanceController(ForceController):
     """
 
     name = 'adaptive'
+    params_class = AdaptiveParams
 
-    def __init__(self, params: AdaptiveParams = AdaptiveParams()):
+    def __init__(self, params: AdaptiveParams | None = None):
+        params = AdaptiveParams() if params is None else params
         self.filter = ImpedanceFilter(params.Md, params.Bd, params.Kd, params.discretization)
         self.law = AdaptiveLaw(params)
         super().__init__(params)
@@ -219,8 +220,7 @@ class AdaptiveImpedanceController(ForceController):
 
     def _set_params(self, p):
         self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)
-        self.law.p = p
-        self.law._dt = None
+        self.law.set_params(p)
 
     def _state(self):
         u, law = self._u, self.law

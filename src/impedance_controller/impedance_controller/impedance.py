@@ -1,4 +1,4 @@
-"""Impedance control part (Eqs. 7-8) and the classical impedance controller (ΔX = 0).
+"""Impedance control part (Eqs. 7-8): the filter shared by the classical, adaptive and Jung laws.
 
 Eq. 7:  Md (Ẍr - Ẍd) + Bd (Ẋr - Ẋd) + Kd (Xr - Xd) = E,  with Xf = Xr - Xd in classical
 impedance control, i.e. per axis (Eq. 8)
@@ -21,11 +21,10 @@ sensible in millimetres, see docs/deviations.md "Controller").
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from .common import ForceController, check_common, diag3, require
+from .common import diag3, require
 
 #: discretization -> the ``scipy.signal.cont2discrete`` method it equals
 DISCRETIZATIONS = {'zoh': 'zoh', 'tustin': 'bilinear'}
@@ -182,28 +181,6 @@ class ImpedanceFilter:
         return np.array([v for _, v in self._z])
 
 
-@dataclass(frozen=True)
-class ImpedanceParams:
-    """Classical impedance controller (Eqs. 7-8 with ΔX = 0); defaults are Section 4.1's.
-
-    Md, Bd, Kd: diagonal desired inertia, damping, stiffness per axis (a scalar in YAML is
-    expanded to the 3 axes), in N·s²/u, N·s/u, N/u with u = ``length_unit`` (all > 0).
-    ``force_sign``: -1 if Fd, Fe are forces on the fingertip (architecture.md), +1 if they
-    are forces applied by the fingertip. ``discretization``: 'zoh' (exact) or 'tustin'.
-    """
-
-    Md: tuple = (200.0, 200.0, 200.0)
-    Bd: tuple = (3000.0, 3000.0, 3000.0)
-    Kd: tuple = (100.0, 100.0, 100.0)
-    length_unit: str = 'mm'
-    force_sign: int = -1
-    discretization: str = 'zoh'
-
-    def __post_init__(self):
-        check_impedance_fields(self)
-        check_common(self)
-
-
 def check_impedance_fields(p, allow_zero_stiffness: bool = False) -> None:
     """Coerce Md, Bd, Kd of ``p`` to 3-tuples and check them (ConfigError naming the key)."""
     for key in ('Md', 'Bd', 'Kd'):
@@ -215,29 +192,3 @@ def check_impedance_fields(p, allow_zero_stiffness: bool = False) -> None:
                     'must be finite and ' + ('>= 0' if zero_ok else '> 0'), vals)
     require(p.discretization in DISCRETIZATIONS, 'discretization',
             f'must be one of {sorted(DISCRETIZATIONS)}', p.discretization)
-
-
-class ClassicalImpedanceController(ForceController):
-    """Classical impedance control: Xr = Xd + Xf, Xf from Eq. 8 (ΔX = 0), no contact gate.
-
-    State (SI): ``xf`` (3,) m, ``xf_dot`` (3,) m/s.
-    """
-
-    name = 'classical'
-
-    def __init__(self, params: ImpedanceParams = ImpedanceParams()):
-        self.filter = ImpedanceFilter(params.Md, params.Bd, params.Kd, params.discretization)
-        super().__init__(params)
-
-    def _reset(self):
-        self.filter.reset()
-
-    def _step(self, e, x, xdot, dt, active):
-        return self.filter.step(e, dt)
-
-    def _state(self):
-        u = self._u
-        return {'xf': [v * u for v in self.filter.y], 'xf_dot': [v * u for _, v in self.filter._z]}
-
-    def _set_params(self, p):
-        self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)

@@ -1,7 +1,8 @@
 """rclpy node ``impedance_controller``: Fe, θe -> Xr (Eqs. 7-11 or a baseline law).
 
 Subscribes ``/joint_states`` (θe, θ̇e) and ``/fingertip_wrench`` (Fe), matched by stamp, and
-``/desired_wrench`` (optional Fd override). Publishes, stamped with the step of its inputs,
+``/desired_wrench`` (optional Fd override; refused, counted and the last good Fd kept when
+malformed, in another frame or beyond ``max_desired_force``). Publishes, stamped with the step of its inputs,
 ``/fingertip_reference`` (Xr, PointStamped), ``/fingertip_desired`` (Xd, PointStamped),
 ``/joint_desired`` (θd, JointState) and ``~/adaptive_state`` (JointState whose named
 entries are fd_x.. the desired force in use, then the law's monitoring signals: e_x.. force
@@ -17,8 +18,8 @@ from std_msgs.msg import Bool
 from finger_core.errors import InputError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES
 from finger_ros.cdr import JointStateWriter, StampedDoublesWriter, self_check
-from finger_ros.conversions import (force_to_array, joint_state_converter, named_arrays,
-                                    raw_publish, stamped_converter)
+from finger_ros.conversions import (force_to_array, joint_state_converter, raw_publish,
+                                    stamped_converter)
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import LATCHED_QOS, STATE_QOS
@@ -26,16 +27,10 @@ from finger_ros.stage_node import StageNode
 
 from .stage import ImpedanceNodeParams, ImpedanceStage
 
-CONTROL_DT = 0.001
 #: latched std_msgs/Bool of hand_sim_node: True while its command watchdog holds the spools
 HOLD_TOPIC = '/hand_sim_node/command_hold'
 AXES = ('x', 'y', 'z')
-
-
-def _joints(msg, topic):
-    a = named_arrays(msg, JOINT_NAMES, topic, fields=('position', 'velocity'),
-                     required=('position', 'velocity'))
-    return a['position'], a['velocity']
+DESIRED_TOPIC = '/desired_wrench'
 
 
 def _force(msg, topic):
@@ -54,11 +49,11 @@ _force_raw = stamped_converter(WrenchStamped, 6, ('', BASE_FRAME),
 class ImpedanceControllerNode(StageNode):
     def __init__(self, **kwargs):
         super().__init__('impedance_controller', **kwargs)
-        self.declare_parameter('control_dt', CONTROL_DT)
-        dt = float(self.get_parameter('control_dt').value)
         self._params = DataclassParameters(self, ImpedanceNodeParams, on_change=self._on_params)
-        self.stage = ImpedanceStage(self._params.value, dt)
-        self._dt_ns = int(round(dt * 1e9))
+        self.stage = ImpedanceStage(self._params.value)
+        self._dt_ns = int(round(self.stage.control_dt * 1e9))
+        #: /desired_wrench messages refused (malformed, other frame, |Fd| > max_desired_force)
+        self.desired_refused = 0
         self._pub_xr = self.create_loop_publisher(PointStamped, '/fingertip_reference', STATE_QOS)
         self._pub_xd = self.create_publisher(PointStamped, '/fingertip_desired', STATE_QOS)
         self._pub_thd = self.create_publisher(JointState, '/joint_desired', STATE_QOS)
@@ -66,7 +61,7 @@ class ImpedanceControllerNode(StageNode):
         # the simulator publishes /joint_states, then /fingertip_wrench: wake on the second
         self.add_input(JointState, '/joint_states', _joints_raw, wake=False, raw=True)
         self.add_input(WrenchStamped, '/fingertip_wrench', _force_raw, raw=True)
-        self.create_subscription(WrenchStamped, '/desired_wrench', self._on_desired, LATCHED_QOS)
+        self.create_subscription(WrenchStamped, DESIRED_TOPIC, self._on_desired, LATCHED_QOS)
         # the simulator's command watchdog: while it holds the spools the loop is open, so the
         # law is frozen (no wind-up on a force error it cannot act on)
         self._hold = False
@@ -90,15 +85,23 @@ class ImpedanceControllerNode(StageNode):
 
     def _on_desired(self, msg: WrenchStamped):
         try:
-            self.stage.set_desired_force(_force(msg, '/desired_wrench'))
+            self.stage.set_desired_force(_force(msg, DESIRED_TOPIC), DESIRED_TOPIC)
         except InputError as exc:
-            self.warn_throttled('desired', f'rejected: {exc}; keeping Fd = {self.stage.fd.tolist()}')
+            self.desired_refused += 1
+            self.warn_throttled('desired', f'refused ({self.desired_refused} so far): {exc}; '
+                                f'keeping Fd = {self.stage.fd.tolist()} N')
 
     def _on_hold(self, msg: Bool):
         if bool(msg.data) != self._hold:
             self._hold = bool(msg.data)
             self.get_logger().info('the simulator holds the spools: force law frozen' if self._hold
                                    else 'commands reach the simulator again: force law running')
+
+    def close(self):
+        super().close()
+        if self.desired_refused:
+            self.get_logger().warning(f'{self.desired_refused} {DESIRED_TOPIC} messages refused '
+                                      f'(bound |Fd| <= {self.stage.params.max_desired_force} N)')
 
     def compute(self, ns, inputs):
         theta_e, theta_e_dot = inputs['/joint_states']

@@ -6,53 +6,73 @@ The step runs on plain floats (numpy calls on (3,)/(4,) arrays cost more than th
 arithmetic); its inputs are validated once here, its outputs are arrays."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+import dataclasses
+import math
+from dataclasses import field
 from typing import NamedTuple
 
 import numpy as np
 
-from finger_core.errors import ConfigError
+from finger_core.errors import ConfigError, InputError
 from finger_core.geometry import FingerGeometry
 from finger_core.kinematics import forward_kinematics_rate
 
 from .common import check_dt, floats, vec3
-from .controller import CONTROLLERS
+from .registry import law_class, registered_laws
 from .trajectory import MinJerkTrajectory, TrajectoryParams
 
-
-def _law_params():
-    return {name: cls() for name, (_, cls) in CONTROLLERS.items()}
-
-
-@dataclass(frozen=True)
-class ImpedanceNodeParams:
-    """Parameters of the impedance-controller node; one section per force law so any law is
-    selected with the single key ``controller`` and every gain can be changed at run time."""
-
-    controller: str = field(default='adaptive', metadata={
-        'description': f"force law: one of {', '.join(CONTROLLERS)}"})
-    desired_force: tuple = field(default=(-3.0, 6.0, 0.0), metadata={
-        'description': 'Fd (3,) N, force of the environment on the fingertip in finger_base '
-                       '(the paper\'s [-3, 6, 0]); /desired_wrench overrides it while running'})
-    trajectory: TrajectoryParams = field(default_factory=TrajectoryParams)
-    adaptive: CONTROLLERS['adaptive'][1] = field(default_factory=CONTROLLERS['adaptive'][1])
-    classical: CONTROLLERS['classical'][1] = field(default_factory=CONTROLLERS['classical'][1])
-    jung: CONTROLLERS['jung'][1] = field(default_factory=CONTROLLERS['jung'][1])
-    seraji: CONTROLLERS['seraji'][1] = field(default_factory=CONTROLLERS['seraji'][1])
-
-    def __post_init__(self):
-        if self.controller not in CONTROLLERS:
-            raise ConfigError('controller', f'unknown force law {self.controller!r} '
-                              f'(known: {", ".join(CONTROLLERS)})')
-        fd = np.asarray(self.desired_force, dtype=float)
-        if fd.shape != (3,) or not np.all(np.isfinite(fd)):
-            raise ConfigError('desired_force', f'must be 3 finite numbers (N), got {self.desired_force!r}')
-
-    def law_params(self):
-        return getattr(self, self.controller)
+#: default bound on |Fd| (N): /desired_wrench and ``desired_force`` beyond it are refused.
+#: 3x the paper's |Fd| = 6.71 N, well inside what the tendons (250 N cap) can exert.
+MAX_DESIRED_FORCE = 20.0
 
 
-assert {f.name for f in fields(ImpedanceNodeParams)} >= set(CONTROLLERS)
+def _check_node_params(self):
+    law_class(self.controller)              # ConfigError listing the known laws
+    fd = np.asarray(self.desired_force, dtype=float)
+    if fd.shape != (3,) or not np.all(np.isfinite(fd)):
+        raise ConfigError('desired_force', f'must be 3 finite numbers (N), got {self.desired_force!r}')
+    if not float(np.linalg.norm(fd)) <= self.max_desired_force:
+        raise ConfigError('desired_force', f'|Fd| = {float(np.linalg.norm(fd)):.6g} N exceeds '
+                          f'max_desired_force = {self.max_desired_force} N')
+
+
+def _law_params(self):
+    """The params of the selected law (its section of these parameters)."""
+    return getattr(self, self.controller)
+
+
+def _node_params_class():
+    """``ImpedanceNodeParams`` with one section per registered force law (``registry``)."""
+    laws = registered_laws()
+    spec = [
+        ('controller', str, field(default='adaptive', metadata={
+            'description': f"force law: one of {', '.join(laws)}"})),
+        ('desired_force', tuple, field(default=(-3.0, 6.0, 0.0), metadata={
+            'description': 'Fd (3,) N, force of the environment on the fingertip in finger_base '
+                           '(the paper\'s [-3, 6, 0]); /desired_wrench overrides it while running'})),
+        ('max_desired_force', float, field(default=MAX_DESIRED_FORCE, metadata={
+            'description': 'N, bound on |Fd|: a desired_force or /desired_wrench beyond it is refused '
+                           'and the last good Fd kept',
+            'range': (0.0, 1000.0)})),
+        ('control_dt', float, field(default=0.001, metadata={
+            'description': 's, control period (step k is t = k control_dt); the scenario loader '
+                           'sets it from hand_sim_node physics.control_dt',
+            'range': (1e-5, 0.1), 'read_only': True})),
+        ('trajectory', TrajectoryParams, field(default_factory=TrajectoryParams)),
+    ]
+    spec += [(name, cls.params_class, field(default_factory=cls.params_class))
+             for name, cls in laws.items()]
+    cls = dataclasses.make_dataclass(
+        'ImpedanceNodeParams', spec, frozen=True,
+        namespace={'__post_init__': _check_node_params, 'law_params': _law_params,
+                   '__doc__': 'Parameters of the impedance-controller node; one section per '
+                              'registered force law, so any law is selected with the single key '
+                              '``controller`` and every gain can be changed at run time.'})
+    cls.__module__ = __name__
+    return cls
+
+
+ImpedanceNodeParams = _node_params_class()
 
 
 class ImpedanceOutput(NamedTuple):
@@ -67,39 +87,45 @@ class ImpedanceOutput(NamedTuple):
 class ImpedanceStage:
     """Xr from (k, θe, θ̇e, Fe): the impedance node's whole computation for one step."""
 
-    def __init__(self, params: ImpedanceNodeParams, control_dt: float,
+    def __init__(self, params: ImpedanceNodeParams, control_dt: float | None = None,
                  geometry: FingerGeometry = FingerGeometry()):
-        self.control_dt = check_dt(control_dt)
+        """``control_dt`` (s): the period; None = ``params.control_dt``."""
+        self.control_dt = check_dt(params.control_dt if control_dt is None else control_dt)
         self.geometry = geometry
-        self._set_fd(params.desired_force)
         self.params = params
+        self._set_fd(params.desired_force)
         self.trajectory = MinJerkTrajectory(params.trajectory, geometry)
-        cls = CONTROLLERS[params.controller][0]
-        self.law = cls(params.law_params())
+        self.law = law_class(params.controller)(params.law_params())
 
-    def _set_fd(self, fd):
-        self._fd = vec3(fd, 'desired force')
+    def _set_fd(self, fd, name: str = 'desired force'):
+        f = vec3(fd, name)
+        norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+        if not norm <= self.params.max_desired_force:
+            raise InputError(f'{name}: |Fd| = {norm:.6g} N exceeds max_desired_force = '
+                             f'{self.params.max_desired_force} N')
+        self._fd = f
         self.fd = np.array(self._fd)      # (3,) N, the Fd in use (read by the node and runners)
 
     def reset(self):
         self.law.reset()
 
-    def set_desired_force(self, fd):
-        """New Fd (3,) N; InputError (Fd unchanged) unless 3 finite numbers."""
-        self._set_fd(fd)
+    def set_desired_force(self, fd, name: str = 'desired force'):
+        """New Fd (3,) N; InputError naming ``name`` (Fd unchanged) unless 3 finite numbers
+        with |Fd| <= ``params.max_desired_force``."""
+        self._set_fd(fd, name)
 
     def set_params(self, params: ImpedanceNodeParams):
         """New gains while running. The same law keeps its internal state (integrators,
-        filter) when it offers ``set_params``; a different law starts from its initial state."""
+        filter; ``ForceController.set_params``); a different law starts from its initial state."""
         same = params.controller == self.params.controller
         self.trajectory = MinJerkTrajectory(params.trajectory, self.geometry)
-        if same and hasattr(self.law, 'set_params'):
+        if same:
             self.law.set_params(params.law_params())
         else:
-            self.law = CONTROLLERS[params.controller][0](params.law_params())
-        if tuple(params.desired_force) != tuple(self.params.desired_force):
+            self.law = law_class(params.controller)(params.law_params())
+        old, self.params = self.params, params
+        if tuple(params.desired_force) != tuple(old.desired_force):
             self._set_fd(params.desired_force)
-        self.params = params
 
     def step(self, k: int, theta_e, theta_e_dot, fe, hold: bool = False) -> ImpedanceOutput:
         """Step ``k`` (t = k·control_dt) from θe (4,) rad, θ̇e (4,) rad/s and Fe (3,) N.

@@ -8,7 +8,7 @@ from impedance_test_plant import FD, NORMAL, SURFACE, SpringPlant, run_spring
 from finger_core.errors import ConfigError
 
 from impedance_controller.adaptive import AdaptiveImpedanceController, AdaptiveLaw, AdaptiveParams
-from impedance_controller.impedance import ClassicalImpedanceController, ImpedanceParams
+from impedance_controller.classical import ClassicalImpedanceController, ImpedanceParams
 
 DEPTH = 1e-4                                  # xd is 0.1 mm inside the surface
 FAST_IMPEDANCE = dict(Md=0.001, Bd=1.0, Kd=100.0)   # classical settles within the horizon

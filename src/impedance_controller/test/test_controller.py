@@ -2,15 +2,17 @@
 import numpy as np
 import pytest
 from finger_core.errors import ConfigError, InputError
+from impedance_test_plant import run_spring
 
-from impedance_controller.controller import CONTROLLERS, make_force_controller, make_params
+from impedance_controller.controller import make_force_controller, make_params
+from impedance_controller.registry import BUILTIN_LAWS
 
 ARGS = (np.array([-3.0, 6.0, 0.0]), np.array([-1.0, 2.0, 0.1]), np.array([0.05, 0.07, 0.0]),
         np.array([0.0501, 0.0699, 0.0]), np.array([0.001, -0.002, 0.0]),
         np.array([0.0, -0.001, 0.0]), 1e-3)
 
 
-@pytest.mark.parametrize('name', sorted(CONTROLLERS))
+@pytest.mark.parametrize('name', sorted(BUILTIN_LAWS))
 def test_every_law_has_the_common_interface(name):
     c = make_force_controller(name, {})
     xr = c.step(*ARGS)
@@ -23,7 +25,7 @@ def test_every_law_has_the_common_interface(name):
     np.testing.assert_allclose(s['e'], ARGS[1] - ARGS[0])           # reaction convention
 
 
-@pytest.mark.parametrize('name', sorted(CONTROLLERS))
+@pytest.mark.parametrize('name', sorted(BUILTIN_LAWS))
 def test_every_law_is_deterministic_and_resets(name):
     rng = np.random.default_rng(7)
     seq = [tuple(a + rng.normal(0, 1e-4, 3) if i < 6 else a for i, a in enumerate(ARGS))
@@ -38,7 +40,7 @@ def test_every_law_is_deterministic_and_resets(name):
     np.testing.assert_array_equal(a, e)
 
 
-@pytest.mark.parametrize('name', sorted(CONTROLLERS))
+@pytest.mark.parametrize('name', sorted(BUILTIN_LAWS))
 @pytest.mark.parametrize('arg', range(7))
 def test_every_law_refuses_bad_input(name, arg):
     c = make_force_controller(name, {})
@@ -73,7 +75,7 @@ def test_yaml_style_params_are_accepted():
     assert p.gate == 'none' and p.length_unit == 'm' and p.force_sign == 1
 
 
-@pytest.mark.parametrize('name', sorted(CONTROLLERS))
+@pytest.mark.parametrize('name', sorted(BUILTIN_LAWS))
 def test_set_params_keeps_the_state_and_takes_the_new_gains(name):
     extra = {} if name == 'classical' else {'gate': 'none'}
     a = make_force_controller(name, extra)
@@ -102,3 +104,12 @@ def test_set_params_with_another_length_unit_resets():
         a.step(*ARGS)
     a.set_params(make_params('adaptive', {'gate': 'none', 'length_unit': 'm'}))
     np.testing.assert_array_equal(a.state()['kp'], 0.0)
+
+
+@pytest.mark.parametrize('k', [1e4, 8e4])
+def test_every_adaptive_law_beats_classical(k):
+    classical, _ = run_spring(BUILTIN_LAWS['classical'](), k, depth=1e-4)
+    jung, _ = run_spring(BUILTIN_LAWS['jung'](), k, depth=1e-4)
+    seraji, _ = run_spring(BUILTIN_LAWS['seraji'](), k, depth=1e-4)
+    assert classical[-1] > 1.0
+    assert jung[-1] < 0.01 * classical[-1] and seraji[-1] < 0.5 * classical[-1]

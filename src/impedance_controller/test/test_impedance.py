@@ -7,8 +7,8 @@ import pytest
 from finger_core.errors import ConfigError, InputError
 from scipy import signal
 
-from impedance_controller.impedance import (DISCRETIZATIONS, ClassicalImpedanceController,
-                                            ImpedanceFilter, ImpedanceParams, discretize_impedance)
+from impedance_controller.classical import ClassicalImpedanceController, ImpedanceParams
+from impedance_controller.impedance import DISCRETIZATIONS, ImpedanceFilter, discretize_impedance
 
 DT = 1e-3
 PAPER = (200.0, 3000.0, 100.0)            # Section 4.1, per mm

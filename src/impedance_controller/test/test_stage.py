@@ -6,7 +6,7 @@ import pytest
 from finger_core.errors import InputError
 from finger_core.kinematics import forward_kinematics, jacobian
 
-from impedance_controller.controller import CONTROLLERS
+from impedance_controller.registry import BUILTIN_LAWS
 from impedance_controller.stage import ImpedanceNodeParams, ImpedanceStage
 
 DT = 1e-3
@@ -20,13 +20,13 @@ def _inputs(n, rng):
              FE + rng.normal(0, 0.1, 3)) for k in range(n)]
 
 
-@pytest.mark.parametrize('law', sorted(CONTROLLERS))
+@pytest.mark.parametrize('law', sorted(BUILTIN_LAWS))
 def test_stage_is_the_trajectory_eq12_and_the_law(law):
     """The float path gives what the array API gives: Xd = FK(θd), Ẋd = J θ̇d, Xe = FK(θe),
     Ẋe = J θ̇e into ForceController.step (up to the order of J θ̇'s sum)."""
     params = ImpedanceNodeParams(controller=law)
     stage = ImpedanceStage(params, DT)
-    ref = CONTROLLERS[law][0](params.law_params())
+    ref = BUILTIN_LAWS[law](params.law_params())
     for k, q, qd, fe in _inputs(600, np.random.default_rng(1)):
         out = stage.step(k, q, qd, fe)
         th, thd = stage.trajectory.joints(k * DT)
@@ -90,7 +90,7 @@ def test_desired_force_is_checked_and_kept_on_error():
     np.testing.assert_array_equal(out.state['e'], [-1.0, -2.0, -3.0])   # e = -(Fd - Fe)
 
 
-@pytest.mark.parametrize('law', sorted(CONTROLLERS))
+@pytest.mark.parametrize('law', sorted(BUILTIN_LAWS))
 def test_hold_freezes_the_law_and_keeps_the_offset(law):
     """hold=True (the simulator holds the spools): no state moves whatever Fe does, Xr keeps
     its offset from Xd, and afterwards the law continues as if the held steps never came."""
@@ -136,3 +136,34 @@ def test_restarted_after_the_motion_the_gate_opens_without_contact():
     k1 = int(round((params.trajectory.t_start + 0.5 * params.trajectory.duration) / DT))
     theta, theta_dot = early.trajectory.joints(k1 * DT)
     assert early.step(k1, theta, theta_dot, np.zeros(3)).state['active'][0] == 0.0
+
+
+def test_the_period_is_a_parameter():
+    from finger_core.config import dataclass_from_dict
+    from finger_core.errors import ConfigError
+    p = dataclass_from_dict(ImpedanceNodeParams, {'control_dt': 0.002})
+    stage = ImpedanceStage(p)
+    assert stage.control_dt == 0.002
+    th, _ = stage.trajectory.joints(0.2)
+    np.testing.assert_array_equal(stage.step(100, THETA, THETA_DOT, FE).theta_d, th)   # t = 100 * 2 ms
+    assert ImpedanceStage(p, DT).control_dt == DT          # an explicit period wins
+    for bad in (0.0, -0.001, 1.0):
+        with pytest.raises(ConfigError) as info:
+            dataclass_from_dict(ImpedanceNodeParams, {'control_dt': bad}, 'impedance_controller', 's.yaml')
+        assert info.value.key == 'impedance_controller.control_dt'
+
+
+def test_a_desired_force_beyond_the_bound_is_refused_and_the_last_good_kept():
+    from finger_core.errors import ConfigError
+    stage = ImpedanceStage(ImpedanceNodeParams(max_desired_force=10.0), DT)
+    stage.set_desired_force([0.0, 9.0, -4.0], '/desired_wrench')          # |Fd| = 9.85 N
+    for bad in ([0.0, 9.0, -4.5], [1e6, 0.0, 0.0], [math.nan, 0.0, 0.0]):
+        with pytest.raises(InputError) as info:
+            stage.set_desired_force(bad, '/desired_wrench')
+        assert str(info.value).startswith('/desired_wrench: ')
+        np.testing.assert_array_equal(stage.fd, [0.0, 9.0, -4.0])
+    with pytest.raises(InputError, match='exceeds max_desired_force = 10.0 N'):
+        stage.set_desired_force([0.0, 0.0, 10.5], '/desired_wrench')
+    with pytest.raises(ConfigError) as info:
+        ImpedanceNodeParams(desired_force=(0.0, 25.0, 0.0))                # default bound 20 N
+    assert info.value.key == 'desired_force' and '20.0 N' in info.value.reason

@@ -10,19 +10,13 @@ from sensor_msgs.msg import JointState
 
 from finger_core.geometry import JOINT_NAMES, TENDON_NAMES
 from finger_ros.cdr import JointStateWriter, self_check
-from finger_ros.conversions import joint_state_converter, named_arrays, raw_publish
+from finger_ros.conversions import joint_state_converter, raw_publish
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import COMMAND_QOS, STATE_QOS
 from finger_ros.stage_node import StageNode
 
 from .position_control import TendonControllerParams, TendonPositionController
-
-CONTROL_DT = 0.001
-
-
-def _joints(msg, topic):
-    return named_arrays(msg, JOINT_NAMES, topic, fields=('position',))['position']
 
 
 # the same for the serialized message (finger_ros.cdr): the same array and refusals
@@ -36,10 +30,9 @@ def _joints_raw(data, topic):
 class TendonControllerNode(StageNode):
     def __init__(self, **kwargs):
         super().__init__('tendon_controller', **kwargs)
-        self.declare_parameter('control_dt', CONTROL_DT)
-        self.dt = float(self.get_parameter('control_dt').value)
         self._params = DataclassParameters(self, TendonControllerParams, on_change=self._on_params)
         self.controller = TendonPositionController(self._params.value)
+        self.dt = self._params.value.control_dt
         self._pub = self.create_loop_publisher(JointState, '/tendon_commands', COMMAND_QOS)
         self.add_input(JointState, '/joint_reference', _joints_raw, raw=True)
         # /joint_states of a step always precedes the /joint_reference computed from it
@@ -52,9 +45,7 @@ class TendonControllerNode(StageNode):
 
     def _on_params(self, new):
         """New limits/gains while running; the last command and the integral carry over."""
-        old = self.controller
-        self.controller = TendonPositionController(new)
-        self.controller._s, self.controller._int = old._s, old._int
+        self.controller.set_params(new)
 
     def compute(self, ns, inputs):
         s = self.controller.step(inputs['/joint_reference'], inputs['/joint_states'], self.dt)

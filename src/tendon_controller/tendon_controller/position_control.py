@@ -38,7 +38,8 @@ from finger_core.tendons import tendon_displacement, tendon_matrix
 
 @dataclass(frozen=True)
 class TendonControllerParams:
-    """Spool limits (m, m/s) and the optional joint-space stretch correction (see module)."""
+    """Spool limits (m, m/s), the optional joint-space stretch correction (see module) and the
+    node's control period ``control_dt`` (s; ``step`` takes the period as an argument)."""
 
     travel_limit: float = 0.025
     rate_limit: float = 0.1
@@ -46,6 +47,10 @@ class TendonControllerParams:
     ki: float = 0.0
     integral_limit: float = 0.2
     radii: TendonRadii = field(default_factory=TendonRadii)
+    control_dt: float = field(default=0.001, metadata={
+        'description': 's, control period of the node; the scenario loader sets it from '
+                       'hand_sim_node physics.control_dt',
+        'range': (1e-5, 0.1), 'read_only': True})
 
     def __post_init__(self):
         for k in ('travel_limit', 'rate_limit', 'integral_limit'):
@@ -98,6 +103,13 @@ class TendonPositionController:
         self._int = np.zeros(3)
         self._sat = np.zeros(4, dtype=bool)
 
+    def set_params(self, params: TendonControllerParams) -> None:
+        """New limits/gains (and radii) while running; the last command and the integral
+        carry over (the limits apply from the next ``step``)."""
+        self.params = params
+        self.R = tendon_matrix(params.radii)
+        self._sat = np.zeros(4, dtype=bool)
+
     def reset(self, theta_e) -> None:
         th = _joints(theta_e, 'theta_e')
         self._s = tendon_displacement(self.R, th)
@@ -123,7 +135,7 @@ class TendonPositionController:
         if self._s is None:
             self.reset(te)
         p = self.params
-        s_ff = self.R.T @ tr[:3]                                    # Rᵀ θr (Eq. 18 + hold)
+        s_ff = tendon_displacement(self.R, tr)                      # Rᵀ θr (Eq. 18 + hold)
         if p.kp or p.ki:
             err = (tr - te)[:3]
             integral = self._int + dt * p.ki * err if p.ki > 0.0 else self._int

@@ -131,3 +131,32 @@ def test_default_limits_cover_the_paper_motion():
     # peak spool speed of the 0.5 s minimum-jerk motion to [0, -0.17, -1.25]
     peak = 1.875 / 0.5 * np.abs(R.T @ np.array([0.0, -0.17, -1.25])).max()
     assert peak < p.rate_limit
+
+
+def test_set_params_keeps_the_last_command_and_the_integral():
+    a = TendonPositionController(TendonControllerParams(ki=20.0))
+    b = TendonPositionController(TendonControllerParams(ki=20.0))
+    te = np.array([0.0, -0.1, -0.5, -0.3])
+    tr = te + np.array([0.0, 0.01, -0.02, 0.0])
+    for _ in range(30):
+        a.step(tr, te, 1e-3)
+        b.step(tr, te, 1e-3)
+    before = a.state()
+    a.set_params(TendonControllerParams(ki=20.0, rate_limit=0.05))
+    for k, v in before.items():
+        np.testing.assert_array_equal(a.state()[k], v)
+    assert np.any(before['theta_i'] != 0.0)
+    # the same gains give the same next command as an unchanged controller; the new limit acts
+    a.set_params(TendonControllerParams(ki=20.0))
+    np.testing.assert_array_equal(a.step(tr, te, 1e-3), b.step(tr, te, 1e-3))
+    a.set_params(TendonControllerParams(ki=20.0, rate_limit=1e-6))
+    prev = a.state()['s']
+    assert np.max(np.abs(a.step(tr + 0.1, te, 1e-3) - prev)) <= 1e-9 + 1e-12
+
+
+def test_the_period_is_a_bounded_parameter():
+    from finger_core.config import dataclass_from_dict
+    assert dataclass_from_dict(TendonControllerParams, {'control_dt': 0.002}).control_dt == 0.002
+    with pytest.raises(ConfigError) as info:
+        dataclass_from_dict(TendonControllerParams, {'control_dt': 0.0}, 'tendon_controller', 's.yaml')
+    assert info.value.key == 'tendon_controller.control_dt'
