@@ -1,13 +1,18 @@
 # Parameters of impedance_controller. `controller` selects the force law; each law has its
-# own section (all declared, so gains of any law can be changed while running).
-# The gains below are the tuned ones of config/controllers/<law>.yaml (tests/test_scenarios.py
-# checks that they agree); the paper's printed gains are config/controllers/adaptive_paper.yaml
-# (and the dataclass defaults of impedance_controller.adaptive.AdaptiveParams). Why each gain
-# differs from the paper: docs/deviations.md "Controller tuning"; results: docs/results.md.
+# own section (all declared, so gains of any law can be changed while running; a law from
+# another package adds its own section, docs/plugins.md).
+# This file is the single source of the tuned gains: the variants config/controllers/
+# {adaptive,classical,jung,seraji}.yaml only select a law and so run these gains (their
+# comments say how each law was tuned). The paper's printed gains are
+# config/controllers/adaptive_paper.yaml (and the dataclass defaults of
+# impedance_controller.adaptive.AdaptiveParams). Why each gain differs from the paper:
+# docs/deviations.md "Controller tuning"; results: docs/results.md.
+# control_dt is not set here: the scenario loader copies hand_sim_node's physics.control_dt.
 impedance_controller:
   ros__parameters:
-    controller: adaptive          # adaptive | classical | jung | seraji
+    controller: adaptive          # adaptive | classical | jung | seraji | a registered plugin
     desired_force: [-3.0, 6.0, 0.0]   # N, environment on fingertip, finger_base
+    max_desired_force: 20.0       # N, bound on |Fd| (desired_force and /desired_wrench)
     trajectory:
       theta_final: [0.0, -0.17, -1.25]
       duration: 0.5

@@ -1,5 +1,5 @@
 """Scenario acceptance of issue #4: the paper's five experiments in the embedded runner with the
-tuned adaptive controller (config/controllers/adaptive.yaml = config/impedance_controller.yaml).
+tuned adaptive controller (its gains: config/impedance_controller.yaml).
 
 Runs are deterministic, so the thresholds are the acceptance numbers themselves. Each scenario
 runs once per module (``runs`` fixture); the whole file simulates ~7 s (a few seconds of CPU).
@@ -34,14 +34,12 @@ def runs():
 
 
 # ------------------------------------------------------------------ configuration
-def test_the_product_defaults_are_the_tuned_variants():
-    defaults = load_node_defaults('impedance_controller')
-    assert defaults['controller'] == 'adaptive'
+def test_the_tuned_variants_only_select_a_law():
+    """config/impedance_controller.yaml is the one source of the tuned gains: the variant of
+    each law names the law and repeats none of its gains."""
+    assert load_node_defaults('impedance_controller')['controller'] == 'adaptive'
     for law in LAWS:
-        variant = variant_overrides(law)['impedance_controller']
-        assert variant['controller'] == law
-        for key, value in variant[law].items():
-            assert defaults[law][key] == value, f'config/impedance_controller.yaml {law}.{key}'
+        assert variant_overrides(law) == {'impedance_controller': {'controller': law}}
 
 
 def test_adaptive_paper_variant_holds_the_printed_gains():

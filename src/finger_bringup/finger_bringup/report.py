@@ -29,6 +29,7 @@ import numpy as np
 
 from finger_core.config import load_yaml
 from finger_core.errors import ConfigError, FingerError
+from impedance_controller.registry import law_names
 
 from .graph_spec import config_dir
 from .metrics import fingertip_stiffness, scenario_metrics
@@ -37,8 +38,9 @@ from .timeseries import TimeSeries
 
 #: the report's column order; further files in config/controllers/ follow alphabetically
 CONTROLLERS = ('adaptive', 'adaptive_paper', 'classical', 'jung', 'seraji')
-#: force laws of impedance_controller (a variant name without a file may be one of these)
-LAWS = ('adaptive', 'classical', 'jung', 'seraji')
+#: force laws of impedance_controller, built in or registered by another package through the
+#: entry point (docs/plugins.md): a variant name without a file may be one of these
+LAWS = law_names()
 #: the paper's order of the experiments (Sections 4.2-4.4); other scenarios follow alphabetically
 PAPER_ORDER = ('free_space', 'contact_10k', 'contact_80k', 'surface_step', 'moving_surface')
 #: sections a variant file may override (never the plant: hand_sim_node)
@@ -123,7 +125,7 @@ def variant_overrides(name: str) -> dict:
         if name in LAWS:
             return {'impedance_controller': {'controller': name}}
         raise ConfigError('<file>', f'no controller variant {name!r} (known: '
-                          f'{", ".join(list_variants() or LAWS)})', path)
+                          f'{", ".join(dict.fromkeys(list_variants() + list(LAWS)))})', path)
     data = load_yaml(path) or {}
     if not isinstance(data, dict):
         raise ConfigError('<file>', 'a variant file must be a mapping', path)
