@@ -7,10 +7,9 @@ term Φ in the damping channel, updated from the previous sample's force error,
     f_d - f_e = m ë + b (ė + Φ(t)),   Φ(t) = Φ(t - λ) + η (f_d(t - λ) - f_e(t - λ)) / b
 (λ the sampling period, η the update rate; Sec. IV "adaptive impedance").
 
-The equations are quoted in the form of the paper and of our notes; the original paper's
-equation numbers were not available to check here, and the signs are written for the
-applied-force error e = force_sign·(Fd - Fe) of ``base.ForceController`` so that the
-law is stable on a spring (its published sign convention for f_e may differ)."""
+Quoted in the paper's form and our notes (Jung's equation numbers were not checked here).
+The signs are those of the applied-force error e = force_sign·(Fd - Fe) of
+``base.ForceController``, with which the law is stable on a spring."""
 from __future__ import annotations
 
 import math

@@ -10,10 +10,9 @@ is an adaptive PID expression of the force error,
 (the form the paper restates as its Eqs. 9-10 and cites as [7]), with the measured ė, no
 σ-modification and no impedance filter: Xr = Xd + Δx.
 
-The equations are quoted in the form of the paper and of our notes; the original paper's
-equation numbers were not available to check here, and the signs are written for the
-applied-force error e = force_sign·(Fd - Fe) of ``base.ForceController`` so that the
-law is stable on a spring (its published sign convention for f_e may differ)."""
+As the paper restates it (not checked against Seraji's own text); written for
+e = force_sign·(Fd - Fe), ``base.ForceController``'s applied-force error, so the law is stable
+on a spring whatever sign Seraji gives f_e."""
 from __future__ import annotations
 
 import math

@@ -13,7 +13,7 @@ from finger_ros.cdr import JointStateWriter, self_check
 from finger_ros.conversions import joint_state_converter, raw_publish
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
-from finger_ros.qos import COMMAND_QOS, STATE_QOS
+from finger_ros.qos import COMMAND_QOS
 from finger_ros.stage_node import StageNode
 
 from .position_control import TendonControllerParams, TendonPositionController
