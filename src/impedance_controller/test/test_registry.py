@@ -95,3 +95,37 @@ def test_every_registered_law_is_a_section_of_the_node_parameters():
     for name, cls in registry.registered_laws().items():
         assert isinstance(getattr(p, name), cls.params_class)
     assert p.law_params() is p.adaptive
+
+
+@pytest.fixture
+def fake_entry_points(monkeypatch):
+    """Replace the installed entry points of the group by ``set(...)``'s (the cache cleared)."""
+    from importlib.metadata import EntryPoint
+    eps = []
+
+    def fake(group):
+        assert group == registry.ENTRY_POINT_GROUP
+        return list(eps)
+    monkeypatch.setattr(registry, 'entry_points', fake)
+    registry._registry.cache_clear()
+
+    def set_(**named):
+        eps[:] = [EntryPoint(name, value, registry.ENTRY_POINT_GROUP) for name, value in named.items()]
+        registry._registry.cache_clear()
+    yield set_
+    registry._registry.cache_clear()
+
+
+def test_entry_points_register_laws_and_refuse_broken_ones(fake_entry_points, capsys):
+    fake_entry_points(hold=f'{__name__}:HoldLaw', nostep=f'{__name__}:NoStep',
+                      missing='no_such_module_xyz:Law', adaptive=f'{__name__}:HoldLaw')
+    assert law_names() == ('adaptive', 'classical', 'jung', 'seraji', 'hold')
+    assert law_class('hold') is HoldLaw and law_class('adaptive') is BUILTIN_LAWS['adaptive']
+    err = capsys.readouterr().err
+    assert "'nostep' not registered" in err and "'missing' not registered" in err
+    with pytest.raises(ConfigError) as info:
+        law_class('missing')
+    assert 'no_such_module_xyz' in info.value.reason and 'known: adaptive' in info.value.reason
+    with pytest.raises(ConfigError) as info:
+        law_class('nostep')
+    assert 'NoStep(params) fails' in info.value.reason
