@@ -80,8 +80,9 @@ class ContactGate:
 class ForceController(abc.ABC):
     """Common interface of every force-tracking law (see ``controller.make_force_controller``).
 
-    Subclasses implement ``_step(e, x, xdot, dt, active) -> offset`` in controller units and
-    ``_state() -> dict``. This class does the SI/unit conversion, the force sign, the input
+    Subclasses implement ``_reset()`` and ``_step(e, x, xdot, dt, active) -> offset`` in
+    controller units (abstract), optionally ``_state() -> dict`` and ``_set_params``, and
+    name their ``params_class``. This class does the SI/unit conversion, the force sign, the input
     validation and the contact gate, so every law sees the same signals:
 
     * ``e = force_sign * (Fd - Fe)`` (3,) N, applied-force error;
