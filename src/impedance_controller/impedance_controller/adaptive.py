@@ -43,15 +43,15 @@ import numpy as np
 
 from finger_core.validation import param
 
-from .common import (CONTACT_OFF, CONTACT_ON, DIAGONAL_KEYS, FORCE_SIGN, GATE, LENGTH_UNIT,
-                     NONNEGATIVE, REST_SPEED, ForceController, check_params)
+from .base import ForceController, GatedLawParams
+from .common import DIAGONAL_KEYS, NONNEGATIVE, check_params
 from .impedance import BD, DISCRETIZATION, KD, MD, ImpedanceFilter
 
 ADAPTIVE_GAINS = ('alpha1', 'beta1', 'lambda1', 'sigma1', 'sigma2', 'sigma3', 'omega_p', 'omega_v')
 
 
 @dataclass(frozen=True)
-class AdaptiveParams:
+class AdaptiveParams(GatedLawParams):
     """Gains of the adaptive impedance controller; defaults are the paper's (Section 4.1).
 
     Impedance part (Eq. 7-8): Md, Bd, Kd (3 values or a scalar, > 0) in N·s²/u, N·s/u, N/u.
@@ -60,10 +60,9 @@ class AdaptiveParams:
     ``sigma1``, ``sigma2``, ``sigma3`` (1/s) σ-modification leak rates >= 0;
     ``omega_p`` (dimensionless), ``omega_v`` (N·s/u) weights >= 0 of q = ωp e - ωv ẋ;
     ``g0`` (u), ``kp0`` (u/N), ``kv0`` (s) initial values.
-    ``length_unit`` 'mm' (paper) or 'm'; ``force_sign`` -1 (Fd, Fe on the fingertip) or +1;
-    ``discretization`` of Eq. 8, 'zoh' or 'tustin'; ``gate`` 'contact' or 'none' with
-    ``contact_on`` >= ``contact_off`` >= 0 N thresholds on |Fe| and ``rest_speed`` >= 0 m/s
-    (see module docstring). ``project``: keep kp in [0, kp_max] (u/N) and kv in [0, kv_max]
+    ``discretization`` of Eq. 8, 'zoh' or 'tustin'. ``length_unit``, ``force_sign`` and the
+    gate (``gate``, ``contact_on``, ``contact_off``, ``rest_speed``): ``base.GatedLawParams``
+    and the module docstring. ``project``: keep kp in [0, kp_max] (u/N) and kv in [0, kv_max]
     (s) (parameter projection, docs/deviations.md; False = Eq. 11 unbounded). kv_max
     defaults to 2 ms: -kv ẋ is a position offset proportional to the velocity, which
     over-corrects once kv approaches the time constant of the finger's position loop.
@@ -83,13 +82,7 @@ class AdaptiveParams:
     g0: float = param(0.0, 'initial g (u)')
     kp0: float = param(0.0, 'initial kp (u/N)')
     kv0: float = param(0.0, 'initial kv (s)')
-    length_unit: str = param('mm', **LENGTH_UNIT)
-    force_sign: int = param(-1, **FORCE_SIGN)
     discretization: str = param('zoh', **DISCRETIZATION)
-    gate: str = param('contact', **GATE)
-    contact_on: float = param(0.2, **CONTACT_ON)
-    contact_off: float = param(0.1, **CONTACT_OFF)
-    rest_speed: float = param(0.001, **REST_SPEED)
     project: bool = param(True, 'keep kp in [0, kp_max] and kv in [0, kv_max] (projection)')
     kp_max: float = param(math.inf, 'projection bound of kp (u/N); .inf: unbounded',
                           positive=True, range=(0.0, math.inf))
@@ -127,6 +120,11 @@ class AdaptiveLaw:
         self.kv = (float(p.kv0),) * 3
         self.q = (0.0, 0.0, 0.0)
         self.dx = (0.0, 0.0, 0.0)
+
+    def set_params(self, p: AdaptiveParams) -> None:
+        """New gains, keeping the states g, kp, kv."""
+        self.p = p
+        self._dt = None
 
     def _coeffs(self, dt: float):
         if dt != self._dt:
@@ -197,8 +195,10 @@ class AdaptiveImpedanceController(ForceController):
     """
 
     name = 'adaptive'
+    params_class = AdaptiveParams
 
-    def __init__(self, params: AdaptiveParams = AdaptiveParams()):
+    def __init__(self, params: AdaptiveParams | None = None):
+        params = AdaptiveParams() if params is None else params
         self.filter = ImpedanceFilter(params.Md, params.Bd, params.Kd, params.discretization)
         self.law = AdaptiveLaw(params)
         super().__init__(params)
@@ -214,8 +214,7 @@ class AdaptiveImpedanceController(ForceController):
 
     def _set_params(self, p):
         self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)
-        self.law.p = p
-        self.law._dt = None
+        self.law.set_params(p)
 
     def _state(self):
         u, law = self._u, self.law

@@ -1,4 +1,4 @@
-"""Impedance control part (Eqs. 7-8) and the classical impedance controller (ΔX = 0).
+"""Impedance control part (Eqs. 7-8): the filter shared by the classical, adaptive and Jung laws.
 
 Eq. 7:  Md (Ẍr - Ẍd) + Bd (Ẋr - Ẋd) + Kd (Xr - Xd) = E,  with Xf = Xr - Xd in classical
 impedance control, i.e. per axis (Eq. 8)
@@ -21,16 +21,12 @@ sensible in millimetres, see docs/deviations.md "Controller").
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from finger_core.validation import param
-
-from .common import DIAGONAL_KEYS, FORCE_SIGN, LENGTH_UNIT, ForceController, check_params
-
 #: discretization -> the ``scipy.signal.cont2discrete`` method it equals
 DISCRETIZATIONS = {'zoh': 'zoh', 'tustin': 'bilinear'}
+
 #: field constraints (``finger_core.validation.param``) of the impedance fields (Eqs. 7-8)
 MD = {'description': 'desired inertia Md (N s^2/u) per axis', 'positive': True}
 BD = {'description': 'desired damping Bd (N s/u) per axis', 'positive': True}
@@ -189,49 +185,3 @@ class ImpedanceFilter:
         """Ẋf (3,) u/s at the end of the last period (the filter state; exact for 'zoh')."""
         return np.array([v for _, v in self._z])
 
-
-@dataclass(frozen=True)
-class ImpedanceParams:
-    """Classical impedance controller (Eqs. 7-8 with ΔX = 0); defaults are Section 4.1's.
-
-    Md, Bd, Kd: diagonal desired inertia, damping, stiffness per axis (a scalar in YAML is
-    expanded to the 3 axes), in N·s²/u, N·s/u, N/u with u = ``length_unit`` (all > 0).
-    ``force_sign``: -1 if Fd, Fe are forces on the fingertip (architecture.md), +1 if they
-    are forces applied by the fingertip. ``discretization``: 'zoh' (exact) or 'tustin'.
-    """
-
-    Md: tuple = param((200.0, 200.0, 200.0), **MD)
-    Bd: tuple = param((3000.0, 3000.0, 3000.0), **BD)
-    Kd: tuple = param((100.0, 100.0, 100.0), **KD)
-    length_unit: str = param('mm', **LENGTH_UNIT)
-    force_sign: int = param(-1, **FORCE_SIGN)
-    discretization: str = param('zoh', **DISCRETIZATION)
-
-    def __post_init__(self):
-        check_params(self, DIAGONAL_KEYS)
-
-
-class ClassicalImpedanceController(ForceController):
-    """Classical impedance control: Xr = Xd + Xf, Xf from Eq. 8 (ΔX = 0), no contact gate.
-
-    State (SI): ``xf`` (3,) m, ``xf_dot`` (3,) m/s.
-    """
-
-    name = 'classical'
-
-    def __init__(self, params: ImpedanceParams = ImpedanceParams()):
-        self.filter = ImpedanceFilter(params.Md, params.Bd, params.Kd, params.discretization)
-        super().__init__(params)
-
-    def _reset(self):
-        self.filter.reset()
-
-    def _step(self, e, x, xdot, dt, active):
-        return self.filter.step(e, dt)
-
-    def _state(self):
-        u = self._u
-        return {'xf': [v * u for v in self.filter.y], 'xf_dot': [v * u for _, v in self.filter._z]}
-
-    def _set_params(self, p):
-        self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)
