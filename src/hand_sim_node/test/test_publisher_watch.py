@@ -1,0 +1,64 @@
+from types import SimpleNamespace
+
+from hand_sim_node.publisher_watch import Foreign, PublisherWatch
+
+OWN = ('/clock', '/joint_states')
+CMD = '/tendon_commands'
+
+
+class FakeGraph:
+    """get_publishers_info_by_topic as rclpy returns it (gid, node name, namespace)."""
+
+    def __init__(self):
+        self.eps = {t: [] for t in OWN + (CMD,)}
+
+    def add(self, topic, gid, name, ns='/'):
+        self.eps[topic].append(SimpleNamespace(endpoint_gid=[gid] * 16, node_name=name, node_namespace=ns))
+
+    def get_fully_qualified_name(self):
+        return '/hand_sim_node'
+
+    def get_publishers_info_by_topic(self, topic):
+        return list(self.eps[topic])
+
+
+def graph():
+    g = FakeGraph()
+    g.add('/clock', 1, 'hand_sim_node')
+    g.add('/joint_states', 2, 'hand_sim_node')
+    g.add(CMD, 3, 'tendon_controller')
+    return g
+
+
+def test_clean_graph_has_no_foreign_publisher():
+    g = graph()
+    w = PublisherWatch(g, OWN, CMD, 'tendon_controller')
+    assert w.arm() == [] and w.check(False) == [] and w.reported == []
+
+
+def test_second_publisher_on_a_loop_topic_is_foreign_once():
+    g = graph()
+    w = PublisherWatch(g, OWN, CMD, '')
+    w.arm()
+    g.add(CMD, 9, 'probe', '/tests')
+    g.add('/clock', 8, 'hand_sim_node')          # another graph's simulator
+    found = w.check(False)
+    assert sorted(found) == sorted([Foreign(CMD, '/tests/probe'), Foreign('/clock', '/hand_sim_node')])
+    assert w.check(False) == [] and len(w.reported) == 2
+
+
+def test_restarted_controller_while_commands_stopped_is_accepted():
+    g = graph()
+    w = PublisherWatch(g, OWN, CMD, 'tendon_controller')
+    w.arm()
+    g.add(CMD, 4, 'tendon_controller')           # the old endpoint lingers until its lease ends
+    assert w.check(commands_quiet=True) == [] and 'restarted' in w.notes[-1]
+    g.add(CMD, 5, 'tendon_controller')           # while commands flow: another graph's controller
+    assert w.check(commands_quiet=False) == [Foreign(CMD, '/tendon_controller')]
+
+
+def test_wrong_node_at_start_is_foreign():
+    g = graph()
+    g.add(CMD, 7, 'intruder')
+    w = PublisherWatch(g, OWN, CMD, 'tendon_controller')
+    assert w.arm() == [Foreign(CMD, '/intruder', True)]
