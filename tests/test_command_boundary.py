@@ -1,0 +1,225 @@
+"""The simulator's command boundary and its behaviour under interference (issue 14), with
+real node processes (the graph runner) on a fresh locked domain per test:
+
+* a foreign JointState on /tendon_commands stamped at the latest /clock + 20 ms, at 100 Hz,
+  is refused (counted, reported) and the run tracks the force as if nothing happened;
+* one command stamped 10,000 s is refused and every later real command is still accepted:
+  the lockstep run finishes and its bag equals the embedded runner to the bit;
+* a second publisher appearing on /tendon_commands is an ERROR on /diagnostics and the run
+  fails non-zero, naming the topic and the foreign node;
+* with the recorder killed (a dead reader), the simulator still logs its loop stats and
+  closes by itself, within its shutdown budget, when the run is stopped.
+
+The realtime runs are paced at a real-time factor of 0.25 (see tests/test_controller_crash.py
+for why not 1 kHz on this machine). Message contents are read from the run's own bag.
+"""
+import json
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from finger_core.geometry import TENDON_NAMES
+from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS
+from rosgraph import Probe, ros_env, unique_domain_id, wait_for
+
+pytestmark = pytest.mark.integration
+
+SCENARIO = 'contact_10k'
+FD = np.array([-3.0, 6.0, 0.0])
+
+
+def start_graph(domain, tmp_path, *args):
+    argv = [sys.executable, '-m', 'finger_bringup.graph', SCENARIO, '--run-dir', str(tmp_path / 'run'),
+            *map(str, args)]
+    proc = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    lines = []
+
+    def up():
+        line = proc.stdout.readline()
+        lines.append(line)
+        return 'all nodes up' in line or proc.poll() is not None
+    wait_for(up, 120, message='all nodes up')
+    return proc, lines
+
+
+def finish(proc, lines, probe=None, timeout=240):
+    if probe is not None:
+        probe.wait_for(lambda: proc.poll() is not None, timeout, 'the run to end')
+    out, _ = proc.communicate(timeout=timeout)
+    return ''.join(lines) + out
+
+
+def sim_log(tmp_path) -> str:
+    return (tmp_path / 'run' / 'hand_sim_node.log').read_text()
+
+
+def loop_stats(log: str) -> dict:
+    lines = [ln for ln in log.splitlines() if 'loop stats: ' in ln]
+    assert lines, log[-3000:]
+    return json.loads(lines[-1].split('loop stats: ', 1)[1])
+
+
+def command(ns: int, pos=(0.02,) * 4) -> JointState:
+    m = JointState()
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    m.name, m.position = list(TENDON_NAMES), list(pos)
+    return m
+
+
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def force_errors(bag, after_ns):
+    from finger_bringup.bag_series import read_topics
+    got = read_topics(str(bag), ['/fingertip_wrench'])['/fingertip_wrench']
+    return {ns: float(np.linalg.norm(np.array([m.wrench.force.x, m.wrench.force.y, m.wrench.force.z]) - FD))
+            for ns, m in got.items() if ns >= after_ns}
+
+
+def test_future_stamped_foreign_commands_are_refused_and_the_run_is_unaffected(tmp_path):
+    domain = unique_domain_id()
+    bag = tmp_path / 'bag'
+    with Probe(domain, 'intruder') as probe:
+        probe.subscribe(Clock, '/clock', CLOCK_QOS)
+        proc, lines = start_graph(domain, tmp_path, '--mode', 'realtime', '--real-time-factor', '0.25',
+                                  '--duration', '1.6', '--record', bag,
+                                  '-p', 'hand_sim_node:foreign_publishers:=warn')
+        try:
+            ticks = probe.messages['/clock']
+            # in contact and tracking (contact at ~0.48 s of sim time) before the attack
+            probe.wait_for(lambda: (ticks and stamp_ns(ticks[-1].clock) >= 700_000_000) or
+                           proc.poll() is not None, 240, 'sim time 0.7 s')
+            assert proc.poll() is None, finish(proc, lines)
+            pub = probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)
+            probe.wait_for(lambda: pub.get_subscription_count() >= 1, 30, 'the simulator to match')
+            t_attack = stamp_ns(ticks[-1].clock)
+            sent = 0
+            # 100 Hz of wall time for 2 s (200 commands), each stamped at the latest /clock + 20 ms
+            start = time.monotonic()
+            while time.monotonic() - start < 2.0 and proc.poll() is None:
+                probe.spin_once(0.01)
+                if time.monotonic() - start >= sent * 0.01:
+                    pub.publish(command(stamp_ns(ticks[-1].clock) + 20_000_000))
+                    sent += 1
+            assert sent >= 150
+            out = finish(proc, lines, probe)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    assert proc.returncode == 0, out
+    log = sim_log(tmp_path)
+    stats = loop_stats(log)
+    # every command of the intruder was refused as ahead of the simulation, counted, reported
+    assert stats['commands']['refused_future'] == sent, stats['commands']
+    assert stats['commands']['accepted'] > 1000
+    assert 'refused a command stamped' in log and 'is ahead of the simulation' in log
+    assert f'this run refused {sent} tendon commands (future: {sent})' in log
+    assert any('/tendon_commands' in f and 'intruder' in f for f in stats['foreign_publishers'])
+    # the force kept tracking: the attack drove it to 382 N and 7-33 N of error on main
+    errors = force_errors(bag, t_attack)
+    assert len(errors) > 500
+    assert max(errors.values()) < 1.0, max(errors.values())
+
+
+def test_far_future_command_is_refused_and_later_commands_still_accepted(tmp_path):
+    from finger_bringup.bag_series import read_topics
+    from finger_bringup.embedded import run_embedded
+    from finger_bringup.scenario import load_scenario
+    domain = unique_domain_id()
+    bag = tmp_path / 'bag'
+    duration = 0.6
+    with Probe(domain, 'intruder') as probe:
+        probe.subscribe(Clock, '/clock', CLOCK_QOS)
+        pub = probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)
+        proc, lines = start_graph(domain, tmp_path, '--duration', duration, '--record', bag,
+                                  '-p', 'hand_sim_node:foreign_publishers:=warn',
+                                  '-p', 'hand_sim_node:expected_state_subscribers:=3')
+        try:
+            probe.wait_for(lambda: pub.get_subscription_count() >= 1 or proc.poll() is not None, 60,
+                           'the simulator to match the intruder')
+            probe.wait_for(lambda: probe.messages['/clock'] or proc.poll() is not None, 60, 'the first step')
+            pub.publish(command(10_000 * 1_000_000_000))
+            out = finish(proc, lines, probe)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    assert proc.returncode == 0 and 'scenario finished' in out, out
+    log = sim_log(tmp_path)
+    stats = loop_stats(log)
+    if stats['commands']['refused'] == 0:
+        pytest.fail(f'the intruder\'s command did not reach the simulator before the end: {stats}')
+    assert stats['commands']['refused_future'] == 1, stats['commands']
+    assert 'this run refused 1 tendon commands (future: 1)' in log
+    # every later real command was accepted: the run is the embedded runner's, to the bit
+    n = int(round(duration / 0.001))
+    wrench = read_topics(str(bag), ['/fingertip_wrench'])['/fingertip_wrench']
+    assert sorted(wrench) == [k * 1_000_000 for k in range(n + 1)]
+    ts = run_embedded(load_scenario(SCENARIO, {'duration': duration}))
+    got = np.array([[wrench[k * 1_000_000].wrench.force.x, wrench[k * 1_000_000].wrench.force.y,
+                     wrench[k * 1_000_000].wrench.force.z] for k in range(n + 1)])
+    assert np.array_equal(got.view(np.uint64), ts['fe'][:n + 1].view(np.uint64))
+    assert np.max(np.abs(got)) > 1.0       # it made contact: force control is covered
+
+
+def test_second_publisher_is_an_error_and_fails_the_run(tmp_path):
+    domain = unique_domain_id()
+    with Probe(domain, 'second_controller') as probe:
+        errors = []
+        probe.subscribe(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS,
+                        callback=lambda m: errors.extend(s for s in m.status if s.level == DiagnosticStatus.ERROR))
+        proc, lines = start_graph(domain, tmp_path, '--mode', 'realtime', '--real-time-factor', '0.25',
+                                  '--duration', '600', '--max-restarts', '0')
+        try:
+            probe.wait_for(lambda: 'starting realtime' in sim_log(tmp_path) or proc.poll() is not None,
+                           120, 'the loop running')
+            probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)   # appears; sends nothing
+            out = finish(proc, lines, probe, timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    assert proc.returncode != 0, out
+    assert 'node hand_sim_node exited with status 4' in out, out
+    assert re.search(r'foreign publisher on /tendon_commands: node /second_controller', out), out
+    assert any('/tendon_commands' in s.message and 'second_controller' in s.message for s in errors), errors
+
+
+def test_dead_recorder_does_not_block_the_simulator_at_shutdown(tmp_path):
+    domain = unique_domain_id()
+    bag = tmp_path / 'bag'
+    proc, lines = start_graph(domain, tmp_path, '--mode', 'realtime', '--real-time-factor', '0.25',
+                              '--duration', '600', '--max-restarts', '0', '--record', bag)
+    try:
+        m = re.search(r'recorder \(pid (\d+)\)', lines[-1])
+        assert m, ''.join(lines)
+        wait_for(lambda: 'starting realtime' in sim_log(tmp_path) or proc.poll() is not None, 120,
+                 message='the loop running')
+        os.kill(int(m.group(1)), signal.SIGKILL)
+        # the runner ends the run on the death (max restarts 0) or goes on: stop it either way
+        try:
+            out, _ = proc.communicate(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGINT)
+            out, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    out = ''.join(lines) + out
+    log = sim_log(tmp_path)
+    # the simulator closed by itself (the runner did not have to terminate it), stats logged
+    assert 'hand_sim_node did not stop after SIGINT' not in out, out
+    assert 'loop stats: ' in log and 'closing: ' in log, log[-3000:]
+    stats = loop_stats(log)
+    assert stats['steps'] > 0 and math.isfinite(stats['wall_s'])
