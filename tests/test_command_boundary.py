@@ -77,8 +77,9 @@ def command(ns: int, pos=(0.02,) * 4) -> JointState:
     return m
 
 
-def stamp_ns(msg) -> int:
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+def stamp_ns(t) -> int:
+    """ns of a builtin_interfaces Time."""
+    return t.sec * 1_000_000_000 + t.nanosec
 
 
 def force_errors(bag, after_ns):
