@@ -14,6 +14,7 @@ The realtime runs are paced at a real-time factor of 0.25 (see tests/test_contro
 for why not 1 kHz on this machine). Message contents are read from the run's own bag.
 """
 import json
+from contextlib import contextmanager
 import math
 import os
 import re
@@ -25,20 +26,25 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from finger_core.geometry import TENDON_NAMES
-from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS
+from finger_ros.qos import COMMAND_QOS, DIAGNOSTICS_QOS
 from rosgraph import Probe, ros_env, unique_domain_id, wait_for
 
 pytestmark = pytest.mark.integration
 
 SCENARIO = 'contact_10k'
 FD = np.array([-3.0, 6.0, 0.0])
+NEWEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
-def start_graph(domain, tmp_path, *args):
+@contextmanager
+def graph(domain, tmp_path, *args):
+    """The graph runner, up (its 'all nodes up' line read): yields (process, lines so far);
+    killed on the way out if still running."""
     argv = [sys.executable, '-m', 'finger_bringup.graph', SCENARIO, '--run-dir', str(tmp_path / 'run'),
             *map(str, args)]
     proc = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE,
@@ -49,8 +55,13 @@ def start_graph(domain, tmp_path, *args):
         line = proc.stdout.readline()
         lines.append(line)
         return 'all nodes up' in line or proc.poll() is not None
-    wait_for(up, 120, message='all nodes up')
-    return proc, lines
+    try:
+        wait_for(up, 120, message='all nodes up')
+        yield proc, lines
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
 
 
 def finish(proc, lines, probe=None, timeout=240):
@@ -92,39 +103,36 @@ def force_errors(bag, after_ns):
 def test_future_stamped_foreign_commands_are_refused_and_the_run_is_unaffected(tmp_path):
     domain = unique_domain_id()
     bag = tmp_path / 'bag'
-    with Probe(domain, 'intruder') as probe:
-        probe.subscribe(Clock, '/clock', CLOCK_QOS)
-        proc, lines = start_graph(domain, tmp_path, '--mode', 'realtime', '--real-time-factor', '0.25',
-                                  '--duration', '1.6', '--record', bag,
-                                  '-p', 'hand_sim_node:foreign_publishers:=warn')
-        try:
-            ticks = probe.messages['/clock']
-            # in contact and tracking (contact at ~0.48 s of sim time) before the attack
-            probe.wait_for(lambda: (ticks and stamp_ns(ticks[-1].clock) >= 700_000_000) or
-                           proc.poll() is not None, 240, 'sim time 0.7 s')
-            assert proc.poll() is None, finish(proc, lines)
-            pub = probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)
-            probe.wait_for(lambda: pub.get_subscription_count() >= 1, 30, 'the simulator to match')
-            t_attack = stamp_ns(ticks[-1].clock)
-            sent = 0
-            # 100 Hz of wall time for 2 s (200 commands), each stamped at the latest /clock + 20 ms
-            start = time.monotonic()
-            while time.monotonic() - start < 2.0 and proc.poll() is None:
-                probe.spin_once(0.01)
-                if time.monotonic() - start >= sent * 0.01:
-                    pub.publish(command(stamp_ns(ticks[-1].clock) + 20_000_000))
-                    sent += 1
-            assert sent >= 150
-            out = finish(proc, lines, probe)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
+    with Probe(domain, 'intruder') as probe, \
+            graph(domain, tmp_path, '--mode', 'realtime', '--real-time-factor', '0.25', '--duration', '1.6',
+                  '--record', bag, '-p', 'hand_sim_node:foreign_publishers:=warn') as (proc, lines):
+        # depth 1, best effort (as rclpy's TimeSource): the newest /clock, never a backlog
+        probe.subscribe(Clock, '/clock', NEWEST)
+        ticks = probe.messages['/clock']
+        # in contact and tracking (contact at ~0.48 s of sim time) before the attack
+        probe.wait_for(lambda: (ticks and stamp_ns(ticks[-1].clock) >= 700_000_000) or
+                       proc.poll() is not None, 240, 'sim time 0.7 s')
+        assert proc.poll() is None, finish(proc, lines)
+        pub = probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)
+        probe.wait_for(lambda: pub.get_subscription_count() >= 1, 30, 'the simulator to match')
+        t_attack = stamp_ns(ticks[-1].clock)
+        sent = 0
+        # 100 Hz of wall time for 2 s (200 commands), each stamped at the latest /clock + 20 ms
+        start = time.monotonic()
+        while time.monotonic() - start < 2.0 and proc.poll() is None:
+            probe.spin_once(0.01)
+            if time.monotonic() - start >= sent * 0.01:
+                pub.publish(command(stamp_ns(ticks[-1].clock) + 20_000_000))
+                sent += 1
+        assert sent >= 150
+        out = finish(proc, lines, probe)
     assert proc.returncode == 0, out
     log = sim_log(tmp_path)
     stats = loop_stats(log)
     # every command of the intruder was refused as ahead of the simulation, counted, reported
     assert stats['commands']['refused_future'] == sent, stats['commands']
-    assert stats['commands']['accepted'] > 1000
+    # none of them was applied: the accepted ones are the loop's own (one per state before the last)
+    assert 1000 < stats['commands']['accepted'] <= stats['steps'], stats
     assert 'refused a command stamped' in log and 'is ahead of the simulation' in log
     assert f'this run refused {sent} tendon commands (future: {sent})' in log
     assert any('/tendon_commands' in f and 'intruder' in f for f in stats['foreign_publishers'])
@@ -142,20 +150,16 @@ def test_far_future_command_is_refused_and_later_commands_still_accepted(tmp_pat
     bag = tmp_path / 'bag'
     duration = 0.6
     with Probe(domain, 'intruder') as probe:
-        probe.subscribe(Clock, '/clock', CLOCK_QOS)
+        probe.subscribe(Clock, '/clock', NEWEST)
         pub = probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)
-        proc, lines = start_graph(domain, tmp_path, '--duration', duration, '--record', bag,
-                                  '-p', 'hand_sim_node:foreign_publishers:=warn',
-                                  '-p', 'hand_sim_node:expected_state_subscribers:=3')
-        try:
+        with graph(domain, tmp_path, '--duration', duration, '--record', bag,
+                   '-p', 'hand_sim_node:foreign_publishers:=warn',
+                   '-p', 'hand_sim_node:expected_state_subscribers:=3') as (proc, lines):
             probe.wait_for(lambda: pub.get_subscription_count() >= 1 or proc.poll() is not None, 60,
                            'the simulator to match the intruder')
             probe.wait_for(lambda: probe.messages['/clock'] or proc.poll() is not None, 60, 'the first step')
             pub.publish(command(10_000 * 1_000_000_000))
             out = finish(proc, lines, probe)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
     assert proc.returncode == 0 and 'scenario finished' in out, out
     log = sim_log(tmp_path)
     stats = loop_stats(log)
@@ -168,28 +172,24 @@ def test_far_future_command_is_refused_and_later_commands_still_accepted(tmp_pat
     wrench = read_topics(str(bag), ['/fingertip_wrench'])['/fingertip_wrench']
     assert sorted(wrench) == [k * 1_000_000 for k in range(n + 1)]
     ts = run_embedded(load_scenario(SCENARIO, {'duration': duration}))
-    got = np.array([[wrench[k * 1_000_000].wrench.force.x, wrench[k * 1_000_000].wrench.force.y,
-                     wrench[k * 1_000_000].wrench.force.z] for k in range(n + 1)])
+    f = [wrench[k * 1_000_000].wrench.force for k in range(n + 1)]
+    got = np.array([[v.x, v.y, v.z] for v in f])
     assert np.array_equal(got.view(np.uint64), ts['fe'][:n + 1].view(np.uint64))
     assert np.max(np.abs(got)) > 1.0       # it made contact: force control is covered
 
 
 def test_second_publisher_is_an_error_and_fails_the_run(tmp_path):
     domain = unique_domain_id()
-    with Probe(domain, 'second_controller') as probe:
-        errors = []
+    errors = []
+    with Probe(domain, 'second_controller') as probe, \
+            graph(domain, tmp_path, '--mode', 'realtime', '--real-time-factor', '0.25',
+                  '--duration', '600', '--max-restarts', '0') as (proc, lines):
         probe.subscribe(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS,
                         callback=lambda m: errors.extend(s for s in m.status if s.level == DiagnosticStatus.ERROR))
-        proc, lines = start_graph(domain, tmp_path, '--mode', 'realtime', '--real-time-factor', '0.25',
-                                  '--duration', '600', '--max-restarts', '0')
-        try:
-            probe.wait_for(lambda: 'starting realtime' in sim_log(tmp_path) or proc.poll() is not None,
-                           120, 'the loop running')
-            probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)   # appears; sends nothing
-            out = finish(proc, lines, probe, timeout=120)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
+        probe.wait_for(lambda: 'starting realtime' in sim_log(tmp_path) or proc.poll() is not None,
+                       120, 'the loop running')
+        probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)   # appears; sends nothing
+        out = finish(proc, lines, probe, timeout=120)
     assert proc.returncode != 0, out
     assert 'node hand_sim_node exited with status 4' in out, out
     assert re.search(r'foreign publisher on /tendon_commands: node /second_controller', out), out
@@ -198,10 +198,8 @@ def test_second_publisher_is_an_error_and_fails_the_run(tmp_path):
 
 def test_dead_recorder_does_not_block_the_simulator_at_shutdown(tmp_path):
     domain = unique_domain_id()
-    bag = tmp_path / 'bag'
-    proc, lines = start_graph(domain, tmp_path, '--mode', 'realtime', '--real-time-factor', '0.25',
-                              '--duration', '600', '--max-restarts', '0', '--record', bag)
-    try:
+    with graph(domain, tmp_path, '--mode', 'realtime', '--real-time-factor', '0.25', '--duration', '600',
+               '--max-restarts', '0', '--record', tmp_path / 'bag') as (proc, lines):
         m = re.search(r'recorder \(pid (\d+)\)', lines[-1])
         assert m, ''.join(lines)
         wait_for(lambda: 'starting realtime' in sim_log(tmp_path) or proc.poll() is not None, 120,
@@ -213,14 +211,12 @@ def test_dead_recorder_does_not_block_the_simulator_at_shutdown(tmp_path):
         except subprocess.TimeoutExpired:
             proc.send_signal(signal.SIGINT)
             out, _ = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
     out = ''.join(lines) + out
     log = sim_log(tmp_path)
-    # the simulator closed by itself (the runner did not have to terminate it), stats logged
+    # the simulator closed by itself (the runner did not have to terminate it: on main it
+    # blocked ~12 s in wait_for_all_acked, beyond the runner's 10 s grace), stats logged
     assert 'hand_sim_node did not stop after SIGINT' not in out, out
     assert 'loop stats: ' in log and 'closing: ' in log, log[-3000:]
+    assert log.index('loop stats: ') < log.index('closing: ')
     stats = loop_stats(log)
     assert stats['steps'] > 0 and math.isfinite(stats['wall_s'])
