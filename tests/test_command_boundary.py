@@ -32,7 +32,8 @@ from sensor_msgs.msg import JointState
 
 from finger_core.geometry import TENDON_NAMES
 from finger_ros.qos import COMMAND_QOS, DIAGNOSTICS_QOS
-from rosgraph import Probe, ros_env, unique_domain_id, wait_for
+from rosgraph import (Probe, config_file, node_argv, ros_env, start_process, stop_process,
+                      unique_domain_id, wait_for)
 
 pytestmark = pytest.mark.integration
 
@@ -220,3 +221,50 @@ def test_dead_recorder_does_not_block_the_simulator_at_shutdown(tmp_path):
     assert log.index('loop stats: ') < log.index('closing: ')
     stats = loop_stats(log)
     assert stats['steps'] > 0 and math.isfinite(stats['wall_s'])
+
+
+def test_run_time_parameters_apply_or_are_refused_with_the_reason(tmp_path):
+    """``ros2 param set`` on a running simulator: the read-only ones are refused with the
+    reason (on main: "Set parameter successful" and nothing happened); a physics change is
+    either applied by the simulator (the node logs it) or refused naming the key."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    domain = unique_domain_id()
+    log = tmp_path / 'hand_sim_node.log'
+    proc = start_process(node_argv('hand_sim_node', 'hand_sim_node', config_file('hand_sim_node'),
+                                   'mode:=realtime', 'real_time_factor:=0.25'), ros_env(domain), log)
+    try:
+        with Probe(domain, 'param_probe') as probe:
+            cli = AsyncParameterClient(probe.node, 'hand_sim_node')
+            probe.wait_for(lambda: cli.services_are_ready(), 60, 'parameter services')
+            probe.wait_for(lambda: 'starting realtime' in log.read_text(), 60, 'the loop running')
+
+            def set_one(name, value):
+                fut = cli.set_parameters([Parameter(name, value=value)])
+                probe.wait_for(fut.done, 20, f'set {name}')
+                return fut.result().results[0]
+
+            def get_one(name):
+                fut = cli.get_parameters([name])
+                probe.wait_for(fut.done, 20, f'get {name}')
+                return fut.result().values[0]
+
+            for name, value in (('mode', 'lockstep'), ('real_time_factor', 1.0), ('lockstep_delay', 2)):
+                res = set_one(name, value)
+                assert not res.successful and name in res.reason and 'read-only' in res.reason, (name, res)
+            assert get_one('mode').string_value == 'realtime'
+            res = set_one('physics.control_dt', 0.002)
+            assert not res.successful and 'physics.control_dt' in res.reason, res
+            assert get_one('physics.control_dt').double_value == 0.001
+            res = set_one('environment.stiffness', 80000.0)
+            if res.successful:
+                probe.wait_for(lambda: 'environment.stiffness' in log.read_text(), 20, 'the change applied')
+                assert 'applied at step' in log.read_text()
+            else:
+                assert 'environment.stiffness' in res.reason, res
+                assert get_one('environment.stiffness').double_value != 80000.0
+            # a live node parameter applies
+            assert set_one('watchdog.timeout', 0.05).successful
+            assert get_one('watchdog.timeout').double_value == 0.05
+    finally:
+        assert stop_process(proc) == 0, log.read_text()[-3000:]
