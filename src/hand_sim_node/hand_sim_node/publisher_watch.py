@@ -5,7 +5,7 @@ timestamps and sequence numbers in its message info (no ``publisher_gid``). So t
 check is made on the graph: ``get_publishers_info_by_topic`` lists each publisher endpoint
 with its gid and node. :meth:`PublisherWatch.arm` takes a baseline when the loop starts;
 :meth:`PublisherWatch.check` (a few times a second) reports every endpoint that appears
-afterwards:
+afterwards (cheaply: see :meth:`PublisherWatch.check`):
 
 * on a topic the simulator publishes (``/clock``, ``/joint_states``, ...): any new endpoint
   is foreign (nobody else may publish them). At arm time an endpoint of another node is
@@ -21,6 +21,11 @@ Each foreign endpoint is reported once, as ``(topic, node)``.
 from __future__ import annotations
 
 from typing import NamedTuple
+
+
+#: Every this many calls of :meth:`PublisherWatch.check` one topic's endpoints are listed
+#: even if its publisher count did not change.
+SWEEP = 10
 
 
 class Foreign(NamedTuple):
@@ -45,6 +50,8 @@ class PublisherWatch:
         self.reported: list[Foreign] = []
         self.notes: list[str] = []          # warnings and replacements, for the log
         self.armed = False
+        self._counts: dict[str, int] = {}
+        self._turn = 0
 
     def _allowed(self, name: str) -> bool:
         want = self.command_publisher
@@ -59,6 +66,7 @@ class PublisherWatch:
         for topic in self._own + [self._cmd]:
             eps = self._endpoints(topic)
             self._known[topic] = set(eps)
+            self._counts[topic] = len(eps)
             for name in eps.values():
                 if topic == self._cmd:
                     ok = self._allowed(name)
@@ -81,7 +89,17 @@ class PublisherWatch:
         if not self.armed:
             return []
         found = []
-        for topic in self._own + [self._cmd]:
+        self._turn += 1
+        topics = self._own + [self._cmd]
+        # a gid listing costs ~0.2-0.5 ms here, a count ~25 us: list a topic only when its
+        # count changed, and one topic in turn every SWEEP calls (an endpoint that appeared
+        # while another one left keeps the count)
+        sweep = topics[(self._turn // SWEEP) % len(topics)] if self._turn % SWEEP == 0 else None
+        for topic in topics:
+            n = self._node.count_publishers(topic)
+            if n == self._counts.get(topic) and topic != sweep:
+                continue
+            self._counts[topic] = n
             eps = self._endpoints(topic)
             known = self._known[topic]
             for gid, name in eps.items():

@@ -21,6 +21,9 @@ class FakeGraph:
     def get_publishers_info_by_topic(self, topic):
         return list(self.eps[topic])
 
+    def count_publishers(self, topic):
+        return len(self.eps[topic])
+
 
 def graph():
     g = FakeGraph()
@@ -62,3 +65,16 @@ def test_wrong_node_at_start_is_foreign():
     g.add(CMD, 7, 'intruder')
     w = PublisherWatch(g, OWN, CMD, 'tendon_controller')
     assert w.arm() == [Foreign(CMD, '/intruder', True)]
+
+
+def test_an_endpoint_replacing_another_is_found_by_the_sweep():
+    from hand_sim_node.publisher_watch import SWEEP
+    g = graph()
+    w = PublisherWatch(g, OWN, CMD, '')
+    w.arm()
+    g.eps[CMD] = []                               # the controller's endpoint leaves ...
+    g.add(CMD, 9, 'intruder')                     # ... as another one appears: same count
+    found = []
+    for _ in range(SWEEP * (len(OWN) + 1)):
+        found += w.check(False)
+    assert found == [Foreign(CMD, '/intruder')]
