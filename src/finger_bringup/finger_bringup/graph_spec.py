@@ -32,9 +32,11 @@ def startup_parameters(record: bool) -> dict[str, dict]:
     """Parameters the graph adds to each node's scenario parameters (runner and launch file):
     the simulator starts lockstep once every subscriber of /joint_states is matched
     (impedance_controller, tendon_controller and the recorder) and every controller announced
-    on /loop_ready that its loop topics are matched."""
+    on /loop_ready that its loop topics are matched. Only the graph's tendon_controller may
+    publish /tendon_commands (issue 14: another publisher fails the run)."""
     return {'hand_sim_node': {'expected_state_subscribers': 2 + (1 if record else 0),
-                              'wait_for_nodes': [s.name for s in GRAPH[1:]]}}
+                              'wait_for_nodes': [s.name for s in GRAPH[1:]],
+                              'command_publisher': 'tendon_controller'}}
 
 
 def scenario_overrides(mode: str | None = None, delay: int | None = None, duration: float | None = None,
