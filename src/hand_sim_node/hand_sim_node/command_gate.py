@@ -10,9 +10,12 @@ of step ``j``:
   lower stamp is a re-sent duplicate (ignored, counted, not a refusal); ``j > k`` is
   refused as ``future``, an awaited step skipped as ``out_of_order``.
 * **realtime**: ``k - window <= j <= k`` with ``window = round(command_window /
-  control_dt)`` steps (parameter ``command_window``, default 0.1 s of sim time: 100 steps,
-  five times the command watchdog's timeout, far beyond any loop latency that still
-  closes the loop). ``j > k`` is refused as ``future``, ``j < k - window`` as ``stale``.
+  control_dt)`` steps (parameter ``command_window``, default 1.0 s of sim time: 1000
+  steps). Generous on purpose: on a loaded 2-core machine the realtime loop's latency was
+  seen at 1.8 s of wall time (~360 steps at a real-time factor of 0.2), and refusing late
+  commands there only hands the finger to the command watchdog sooner; the attack the
+  boundary stops is the future stamp. ``j > k`` is refused as ``future``, ``j < k - window``
+  as ``stale``.
   Of the accepted ones the newest is applied (the node counts the ones superseded).
 
 In both modes a stamp that is not a whole number of control periods is refused as

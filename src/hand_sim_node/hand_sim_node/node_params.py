@@ -41,7 +41,7 @@ class SimNodeParams:
                        '(stamps, /clock, the watchdog timeout) is unchanged; lockstep ignores it',
         'range': (0.01, 10.0)})
 
-    command_window: float = field(default=0.1, metadata={
+    command_window: float = field(default=1.0, metadata={
         'description': 'realtime: oldest accepted /tendon_commands stamp, in sim seconds before the '
                        'current step (newer than the current step is always refused)',
         'range': (0.001, 10.0)})
