@@ -130,8 +130,8 @@ def test_future_stamped_foreign_commands_are_refused_and_the_run_is_unaffected(t
                 sent += 1
         assert sent >= 150
         out = finish(proc, lines, probe)
-    assert proc.returncode == 0, out
     log = sim_log(tmp_path)
+    assert proc.returncode == 0, out + log[-3000:]
     stats = loop_stats(log)
     # every command of the intruder was refused as ahead of the simulation, counted, reported
     assert stats['commands']['refused_future'] == sent, stats['commands']
@@ -169,8 +169,8 @@ def test_far_future_command_is_refused_and_later_commands_still_accepted(tmp_pat
             probe.wait_for(lambda: probe.messages['/clock'] or proc.poll() is not None, 60, 'the first step')
             pub.publish(command(10_000 * 1_000_000_000))
             out = finish(proc, lines, probe)
-    assert proc.returncode == 0 and 'scenario finished' in out, out
     log = sim_log(tmp_path)
+    assert proc.returncode == 0 and 'scenario finished' in out, out + log[-3000:]
     stats = loop_stats(log)
     if stats['commands']['refused'] == 0:
         pytest.fail(f'the intruder\'s command did not reach the simulator before the end: {stats}')
