@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .validation import check_fields, param
+from .validation import Validated, param
 
 #: Joint names, in the order of every joint-space array of the project (θ1..θ4).
 JOINT_NAMES: tuple[str, ...] = ('j1_abduction', 'j2_mcp', 'j3_pip', 'j4_dip')
@@ -19,8 +19,10 @@ BASE_FRAME = 'finger_base'
 
 
 @dataclass(frozen=True)
-class FingerGeometry:
+class FingerGeometry(Validated):
     """D-H link lengths of Table 1 plus the distal length L4 (assumed), in metres."""
+
+    KEY_PREFIX = 'geometry'
 
     L0: float = param(0.021, 'L0 (m), Table 1', positive=True)
     L1: float = param(0.009, 'L1 (m), Table 1', positive=True)
@@ -28,18 +30,17 @@ class FingerGeometry:
     L3: float = param(0.030, 'L3 (m), Table 1', positive=True)
     L4: float = param(0.020, 'L4 (m), not printed in the paper; see docs/model.md', positive=True)
 
-    def __post_init__(self):
-        check_fields(self, 'geometry')
-
 
 @dataclass(frozen=True)
-class CouplingParams:
+class CouplingParams(Validated):
     """Constants of the coupled distal linkage of Eq. 17 (Fig. 8), metres and radians.
 
     ``branch`` selects the sign of θ4: Eq. 17 as printed is even in θ3 and gives
     θ4(-1.25) = +0.61 rad; with ``branch = -1`` (default) the distal joint flexes with the
     middle one, θ4 = -(π - ρ - β). See docs/model.md.
     """
+
+    KEY_PREFIX = 'coupling'
 
     rho: float = param(1.52, 'ρ (rad), Eq. 17', positive=True)
     rp: float = param(0.004, 'rp (m), Eq. 17', positive=True)
@@ -48,20 +49,16 @@ class CouplingParams:
     L3: float = param(0.030, 'L3 (m), Eq. 17', positive=True)
     branch: int = param(-1, 'sign of θ4 (-1: flexes with θ3)', choices=(-1, 1))
 
-    def __post_init__(self):
-        check_fields(self, 'coupling')
-
 
 @dataclass(frozen=True)
-class TendonRadii:
+class TendonRadii(Validated):
     """Pulley radii r_ij of Eq. 3, metres: joint 1 (all tendons), joint 2, joint 3 (t3, t4)."""
+
+    KEY_PREFIX = 'tendons'
 
     r1: float = param(0.0055, 'pulley radius (m) at joint 1, all tendons', positive=True)
     r2: float = param(0.0052, 'pulley radius (m) at joint 2', positive=True)
     r3: float = param(0.0050, 'pulley radius (m) at joint 3, tendons t3, t4', positive=True)
-
-    def __post_init__(self):
-        check_fields(self, 'tendons')
 
 
 @dataclass(frozen=True)

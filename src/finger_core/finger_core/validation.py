@@ -168,6 +168,16 @@ def check_fields(obj, prefix: str = '') -> None:
             object.__setattr__(obj, f.name, new)
 
 
+class Validated:
+    """Base of a parameter dataclass whose ``__post_init__`` is only :func:`check_fields`
+    with the key prefix ``KEY_PREFIX`` (a plain class attribute, not a field)."""
+
+    KEY_PREFIX = ''
+
+    def __post_init__(self):
+        check_fields(self, self.KEY_PREFIX)
+
+
 def finite_floats(values, n: int | None, name: str) -> tuple:
     """``values`` (``n`` numbers: a float64 array, a list or tuple, any sequence numpy reads;
     ``n=None``: any length) as a tuple of finite Python floats; InputError naming ``name``
