@@ -31,10 +31,11 @@ import numpy as np
 
 from finger_core.config import load_yaml
 from finger_core.coupling import theta4_from_theta3
-from finger_core.errors import ConfigError, InputError, SimulationInstabilityError
+from finger_core.errors import ConfigError, SimulationInstabilityError
 from finger_core.geometry import (BASE_FRAME, CouplingParams, FingerGeometry, JOINT_NAMES,
                                   TENDON_NAMES)
 from finger_core.tendons import motor_torque, nullspace_pretension, tendon_matrix
+from finger_core.validation import finite_array, finite_floats
 
 from .sim_config import SimConfig
 
@@ -548,19 +549,7 @@ class FingerSimulator:
 
         Raises InputError for anything that is not 4 finite numbers; the previous command stays.
         """
-        if type(s) is np.ndarray and s.shape == (4,) and s.dtype == np.float64:
-            vals = s.tolist()   # the common case (every control step): plain floats
-        else:
-            try:
-                a = np.array(s, dtype=float)
-            except (TypeError, ValueError):
-                raise InputError(f'spool command must be 4 finite numbers (m), got {s!r}') from None
-            if a.shape != (4,):
-                raise InputError(f'spool command must have shape (4,), got {a.shape}')
-            vals = a.tolist()
-        isfinite = math.isfinite
-        if not (isfinite(vals[0]) and isfinite(vals[1]) and isfinite(vals[2]) and isfinite(vals[3])):
-            raise InputError(f'spool command must be finite, got {vals}')
+        vals = finite_floats(s, 4, 'spool command (m)')
         lim = self._spool_travel
         if max(vals) > lim or min(vals) < -lim:
             a = np.array(vals)
@@ -578,10 +567,8 @@ class FingerSimulator:
         consistent θ4, e.g. from ``finger_core.kinematics.coupled_joints``). The pending spool
         command is applied too, so the returned state's tensions belong to it.
         """
-        q = np.asarray(q, dtype=float)
-        qd = np.zeros(4) if qd is None else np.asarray(qd, dtype=float)
-        if q.shape != (4,) or qd.shape != (4,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            raise InputError(f'joint state must be finite (4,) arrays, got {q!r}, {qd!r}')
+        q = finite_array(q, 4, 'joint state q (rad)')
+        qd = np.zeros(4) if qd is None else finite_array(qd, 4, 'joint state qd (rad/s)')
         self.data.qpos[self._qadr] = q
         self.data.qvel[self._vadr] = qd
         self._apply_command()
