@@ -210,6 +210,18 @@ def finite_floats(values, n: int | None, name: str) -> tuple:
     return out
 
 
+def check_dt(dt) -> float:
+    """A period ``dt`` (s) as a float, finite and > 0; InputError naming ``dt`` otherwise."""
+    if type(dt) is not float:
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            raise InputError(f'dt: not a number: {dt!r}') from None
+    if not (_isfinite(dt) and dt > 0.0):
+        raise InputError(f'dt: must be finite and > 0 s, got {dt!r}')
+    return dt
+
+
 def finite_array(values, n: int | None, name: str) -> np.ndarray:
     """:func:`finite_floats` as a float64 array of shape (n,)."""
     return np.array(finite_floats(values, n, name))

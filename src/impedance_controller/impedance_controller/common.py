@@ -21,8 +21,8 @@ from typing import Mapping
 
 import numpy as np
 from finger_core.config import dataclass_from_dict
-from finger_core.errors import ConfigError, InputError
-from finger_core.validation import check_fields, finite_floats
+from finger_core.errors import ConfigError
+from finger_core.validation import check_dt, check_fields, finite_floats
 
 #: metres per controller length unit
 LENGTH_UNITS = {'mm': 1e-3, 'm': 1.0}
@@ -42,17 +42,6 @@ def vec3(value, name: str) -> tuple:
     """``value`` as 3 finite floats (a tuple, ``finger_core.validation.finite_floats``);
     InputError naming ``name``."""
     return finite_floats(value, 3, name)
-
-
-def check_dt(dt) -> float:
-    """The control period as a float, > 0 and finite; InputError otherwise."""
-    try:
-        d = float(dt)
-    except (TypeError, ValueError):
-        raise InputError(f'dt: not a number: {dt!r}') from None
-    if not (math.isfinite(d) and d > 0.0):
-        raise InputError(f'dt: must be finite and > 0 s, got {dt!r}')
-    return d
 
 
 def diag3(value, key: str) -> tuple:

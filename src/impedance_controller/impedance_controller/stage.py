@@ -14,9 +14,9 @@ import numpy as np
 from finger_core.errors import ConfigError
 from finger_core.geometry import FingerGeometry
 from finger_core.kinematics import forward_kinematics_rate
-from finger_core.validation import check_fields, finite_floats
+from finger_core.validation import check_dt, check_fields, finite_floats
 
-from .common import check_dt, vec3
+from .common import vec3
 from .controller import CONTROLLERS
 from .trajectory import MinJerkTrajectory, TrajectoryParams
 

@@ -31,10 +31,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from finger_core.errors import InputError
 from finger_core.geometry import TendonRadii
 from finger_core.tendons import tendon_displacement, tendon_matrix
-from finger_core.validation import check_fields, finite_floats, param
+from finger_core.validation import check_dt, check_fields, finite_floats, param
 
 
 @dataclass(frozen=True)
@@ -98,13 +97,7 @@ class TendonPositionController:
         """
         tr = _joints(theta_r, 'theta_r')
         te = _joints(theta_e, 'theta_e')
-        if type(dt) is not float:
-            try:
-                dt = float(dt)
-            except (TypeError, ValueError):
-                raise InputError(f'dt: not a number: {dt!r}') from None
-        if not (math.isfinite(dt) and dt > 0.0):
-            raise InputError(f'dt: must be finite and > 0 s, got {dt!r}')
+        dt = check_dt(dt)
         if self._s is None:
             self.reset(te)
         p = self.params
