@@ -168,6 +168,16 @@ def check_fields(obj, prefix: str = '') -> None:
             object.__setattr__(obj, f.name, new)
 
 
+class Validated:
+    """Base of a parameter dataclass whose ``__post_init__`` is only :func:`check_fields`
+    with the key prefix ``KEY_PREFIX`` (a plain class attribute, not a field)."""
+
+    KEY_PREFIX = ''
+
+    def __post_init__(self):
+        check_fields(self, self.KEY_PREFIX)
+
+
 def finite_floats(values, n: int | None, name: str) -> tuple:
     """``values`` (``n`` numbers: a float64 array, a list or tuple, any sequence numpy reads;
     ``n=None``: any length) as a tuple of finite Python floats; InputError naming ``name``
@@ -198,6 +208,18 @@ def finite_floats(values, n: int | None, name: str) -> tuple:
     if not _isfinite(sum(out)) and not all(map(_isfinite, out)):
         raise InputError(f'{name}: non-finite value (NaN or Inf) in {list(out)}')
     return out
+
+
+def check_dt(dt) -> float:
+    """A period ``dt`` (s) as a float, finite and > 0; InputError naming ``dt`` otherwise."""
+    if type(dt) is not float:
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            raise InputError(f'dt: not a number: {dt!r}') from None
+    if not (_isfinite(dt) and dt > 0.0):
+        raise InputError(f'dt: must be finite and > 0 s, got {dt!r}')
+    return dt
 
 
 def finite_array(values, n: int | None, name: str) -> np.ndarray:

@@ -15,11 +15,10 @@ tendon controller applies the same kind of limits upstream (``tendon_controller`
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
-from finger_core.errors import InputError
+from finger_core.validation import finite_floats
 
 _NO_FLAGS = (False, False, False, False)
 
@@ -58,19 +57,7 @@ class SpoolDrive:
 
     def command(self, s) -> np.ndarray:
         """Validate ``s`` (4 finite numbers, m) and clamp it to the travel (InputError if bad)."""
-        if type(s) is np.ndarray and s.shape == (4,) and s.dtype == np.float64:
-            vals = s.tolist()   # the common case (every control step): plain floats
-        else:
-            try:
-                a = np.array(s, dtype=float)
-            except (TypeError, ValueError):
-                raise InputError(f'spool command must be 4 finite numbers (m), got {s!r}') from None
-            if a.shape != (4,):
-                raise InputError(f'spool command must have shape (4,), got {a.shape}')
-            vals = a.tolist()
-        isfinite = math.isfinite
-        if not (isfinite(vals[0]) and isfinite(vals[1]) and isfinite(vals[2]) and isfinite(vals[3])):
-            raise InputError(f'spool command must be finite, got {vals}')
+        vals = finite_floats(s, 4, 'spool command (m)')
         lim = self.travel
         if max(vals) > lim or min(vals) < -lim:
             self.at_travel = tuple(abs(v) > lim for v in vals)

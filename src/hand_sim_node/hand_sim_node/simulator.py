@@ -26,8 +26,9 @@ import math
 import mujoco
 import numpy as np
 
-from finger_core.errors import ConfigError, InputError, SimulationInstabilityError
+from finger_core.errors import ConfigError, SimulationInstabilityError
 from finger_core.tendons import tendon_displacement, tendon_matrix
+from finger_core.validation import finite_array
 
 from . import environment
 from .drive import SpoolDrive
@@ -159,10 +160,8 @@ class FingerSimulator:
         consistent θ4, e.g. from ``finger_core.kinematics.coupled_joints``). The pending spool
         command is applied too, so the returned state's tensions belong to it.
         """
-        q = np.asarray(q, dtype=float)
-        qd = np.zeros(4) if qd is None else np.asarray(qd, dtype=float)
-        if q.shape != (4,) or qd.shape != (4,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            raise InputError(f'joint state must be finite (4,) arrays, got {q!r}, {qd!r}')
+        q = finite_array(q, 4, 'joint state q (rad)')
+        qd = np.zeros(4) if qd is None else finite_array(qd, 4, 'joint state qd (rad/s)')
         self.data.qpos[self.index.qadr] = q
         self.data.qvel[self.index.vadr] = qd
         self._apply_command()

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from finger_core.errors import ConfigError
-from finger_core.validation import param
+from finger_core.validation import check_dt, param
 
 from .common import (CONTACT_OFF, CONTACT_ON, FORCE_SIGN, GATE, LENGTH_UNIT, LENGTH_UNITS,
-                     REST_SPEED, check_dt, check_params, vec3)
+                     REST_SPEED, check_params, vec3)
 
 _ZERO3 = (0.0, 0.0, 0.0)
 
