@@ -95,10 +95,15 @@ def test_sigkill_then_resume_loses_nothing_outside_the_reported_gap(tmp_path, gr
     seen = check_values(messages)  # every value as published, no message twice
     for topic in GRAPH_TOPICS:
         missing = set(range(report['steps'][topic])) - seen[topic]
-        last, first = gap['topics'][topic]
-        assert all(last < k * STEP_NS < first for k in missing), \
-            f'{topic}: lost messages outside its gap {gap["topics"][topic]}'
-        assert all(gap['start_ns'] < k * STEP_NS < gap['end_ns'] for k in missing)
+        if topic not in gap['topics']:
+            assert not missing, f'{topic}: lost messages but no gap reported'
+            continue
+        last, first = gap['topics'][topic]  # None: the topic is not in that file
+        assert all((last is None or last < k * STEP_NS) and
+                   (first is None or k * STEP_NS < first) for k in missing), \
+            f'{topic}: lost messages outside its gap {last}..{first}'
+        if last is not None and first is not None:
+            assert gap['start_ns'] <= last < first <= gap['end_ns']
     assert counts == {t['topic_metadata']['name']: t['message_count']
                       for t in meta['topics_with_message_count']}
     for entry in meta['files']:  # each file finalized, with the count metadata.yaml says

@@ -70,6 +70,7 @@ _HOUSEKEEPING_PERIOD = 0.1  # s: signals, services (parameters), chunk_interval,
 _BATCH_DELAY = 0.0005
 _STATUS_PERIOD = 1.0
 _PUBLISHERS_PERIOD = 1.0  # s between looks at who publishes on the recorded topics
+_UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'  # rmw's name for a node not (yet) discovered
 #: Exit status: the disk filled up; the bag was closed at its last complete chunk.
 EXIT_DISK_FULL = 3
 
@@ -203,8 +204,9 @@ class Recorder(Node):
     def _note_publishers(self, name: str, infos) -> bool:
         """Add the nodes of ``infos`` (and how many endpoints each has at once) to the
         topic's record; True if the record changed."""
-        now = Counter(
-            (info.node_namespace.rstrip('/') + '/' + info.node_name) for info in infos)
+        now = Counter(  # an endpoint discovered before its node is named _NODE_NAME_UNKNOWN_
+            (info.node_namespace.rstrip('/') + '/' + info.node_name) for info in infos
+            if info.node_name != _UNKNOWN_NODE)
         record = self._publisher_nodes.setdefault(name, {})
         changed = False
         for node, n in now.items():

@@ -7,9 +7,10 @@ recorder restarted with ``resume`` adds one. What rosbag2 has no field for is st
 
 ``gaps``
     ``[{"after": file, "before": file, "start_ns": t0, "end_ns": t1,
-    "topics": {topic: [last_ns_before, first_ns_after]}}]``: every message of every topic
-    stamped at or before ``start_ns`` is in the files up to ``after``, and every one at or
-    after ``end_ns`` in ``before`` and later; what lies strictly between may be missing.
+    "topics": {topic: [last_ns_before, first_ns_after]}}]``: of each topic, what is stamped
+    strictly between its two times may be missing, nothing else (None: the topic has no
+    message on that side, so everything before its first / after its last may be missing).
+    ``start_ns``/``end_ns`` span the topics that are on both sides.
 ``recovered_files``
     ``{file: where reading stopped}`` for files rebuilt after their writer was killed.
 ``publishers``
@@ -174,14 +175,20 @@ def gap_record(after: str, before: str, last: Mapping[str, int],
     """The gap between two consecutive files of a bag (see the module docstring).
 
     ``last``: per topic the latest log time in ``after``; ``first``: the earliest in
-    ``before``. A topic counts where it is on both sides with ``first > last`` (a latched
-    sample delivered again to the restarted recorder is not a gap).
+    ``before``. Per topic ``[last, first]``, with None for a side the topic is not on; a
+    topic on both sides with ``first <= last`` (a latched sample delivered again to the
+    restarted recorder) has no gap and is left out. ``start_ns``/``end_ns`` span the topics
+    on both sides (or, if there is none, the latest time before and the earliest after).
     """
-    topics = {t: [int(last[t]), int(first[t])] for t in sorted(last)
-              if t in first and first[t] > last[t]}
-    if topics:
-        start = min(v[0] for v in topics.values())
-        end = max(v[1] for v in topics.values())
+    topics: dict[str, list] = {}
+    for topic in sorted(set(last) | set(first)):
+        before_ns, after_ns = last.get(topic), first.get(topic)
+        if before_ns is None or after_ns is None or after_ns > before_ns:
+            topics[topic] = [before_ns, after_ns]
+    both = [v for v in topics.values() if None not in v]
+    if both:
+        start = min(v[0] for v in both)
+        end = max(v[1] for v in both)
     else:
         start = max(last.values()) if last else None
         end = min(first.values()) if first else None

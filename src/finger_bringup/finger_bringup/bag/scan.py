@@ -149,7 +149,7 @@ def topic_time_ranges(path: str | os.PathLike) -> tuple[dict[str, int], dict[str
         summary = make_reader(stream).get_summary()
         if summary is None:
             raise BagError(f'{path}: no MCAP summary (run recover first)')
-        chunks = sorted(summary.chunk_indexes, key=lambda c: c.message_start_time)
+        chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)  # as written
         first_chunk: dict[int, int] = {}
         last_chunk: dict[int, int] = {}
         for i, index in enumerate(chunks):
