@@ -130,7 +130,8 @@ def plain(obj):
 def publisher_main(argv) -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument('--steps', type=int, default=0,
-                        help=f'0: until SIGUSR1 (at most {_UNTIL_SIGNAL_STEPS})')
+                        help=f'0: until SIGUSR1 (at most {_UNTIL_SIGNAL_STEPS}); -1: until '
+                             'SIGUSR1, without limit (built as it goes after that many)')
     parser.add_argument('--rate', type=float, default=1000.0)
     parser.add_argument('--topics', default=','.join(GRAPH_TOPICS),
                         help='comma-separated subset of the graph topics')
@@ -157,7 +158,7 @@ def publisher_main(argv) -> int:
     # message objects, serialized by the RMW like any node's: rclpy's serialize_message
     # returns 8 stray bytes after a JointState ending in empty sequences, which rosbags
     # then (rightly) refuses to decode.
-    limit = args.steps or _UNTIL_SIGNAL_STEPS
+    limit = args.steps if args.steps > 0 else _UNTIL_SIGNAL_STEPS
     ahead = deque([(pubs[t], build_message(t, k)) for t in pubs] for k in range(limit))
     gc.freeze()  # no collector passes over these objects while publishing
     deadline = time.monotonic() + 60
@@ -171,13 +172,14 @@ def publisher_main(argv) -> int:
     period = 1.0 / args.rate
     start = time.perf_counter()
     k = late = 0
-    while not stop['flag'] and k < limit:
+    while not stop['flag'] and (k < limit or args.steps < 0):
         delay = start + k * period - time.perf_counter()
         if delay > 0:
             time.sleep(delay)
         elif delay < -period:
             late += 1
-        for pub, data in ahead.popleft():
+        for pub, data in (ahead.popleft() if ahead else
+                          [(pubs[t], build_message(t, k)) for t in pubs]):
             pub.publish(data)
         for topic in pubs:
             counts[topic] += 1

@@ -28,8 +28,8 @@ import pytest
 import yaml
 
 from finger_bringup.recorder import GRAPH_TOPICS
-from test_recorder_integration import (STEP_NS, Publishers, StatusWatcher, check_values,  # noqa: F401
-                                       graph_env,
+from test_recorder_integration import graph_env  # noqa: F401 - the fixture
+from test_recorder_integration import (STEP_NS, Publishers, StatusWatcher, check_values,
                                        publisher_groups, read_rosbags, start_recorder,
                                        stop_recorder)
 
@@ -55,10 +55,9 @@ def test_sigkill_then_resume_loses_nothing_outside_the_reported_gap(tmp_path, gr
     domain, env = graph_env
     bag = tmp_path / 'bag'
     rec = start_recorder(env, bag, tmp_path / 'recorder_1.log')
-    # Until SIGUSR1 (at most 15 000 steps at 500 Hz: 30 s, for a restart on a loaded
-    # machine); the killed reader holds acknowledgements until its lease expires, so the
-    # publishers wait longer for them at the end.
-    pubs = Publishers(env, tmp_path, 15_000, args=('--ack-timeout', '120', '--rate', '500'))
+    # Until SIGUSR1, however long the restart takes on a loaded machine; the killed reader
+    # holds acknowledgements until its lease expires, so the publishers wait longer for them.
+    pubs = Publishers(env, tmp_path, -1, args=('--ack-timeout', '120', '--rate', '500'))
     watcher = StatusWatcher(domain)
     resumed = None
     try:
@@ -139,7 +138,7 @@ def test_full_disk_stops_the_recorder_with_status_3_and_a_closed_bag(tmpfs, tmp_
     bag = tmpfs / 'bag'
     log = tmp_path / 'recorder.log'
     rec = start_recorder(env, bag, log, 'chunk_size:=65536')
-    pubs = Publishers(env, tmp_path, 0)  # 6 s of every topic: ~6 MB, the disk has 2 MiB
+    pubs = Publishers(env, tmp_path, -1)  # until the 2 MiB are full (~2 s at 1 kHz)
     try:
         pubs.wait_ready()
         rc = rec.finish(120)
@@ -158,10 +157,10 @@ def test_full_disk_stops_the_recorder_with_status_3_and_a_closed_bag(tmpfs, tmp_
     out = info(bag)
     assert out.returncode == 0, out.stdout + out.stderr
     messages, counts = read_rosbags(bag)
-    seen = check_values(messages)
-    assert sum(counts.values()) == len(messages) > 0
-    for topic, ks in seen.items():  # only the end is missing
-        assert sorted(ks) == list(range(len(ks))), topic
+    check_values(messages)  # every message intact, none twice
+    assert sum(counts.values()) == len(messages) == bag_metadata(bag)['message_count'] > 0
+    # (That only the end is missing is test_bag_files' to check: here a recorder starved of
+    # CPU on a loaded machine may also lose messages to its full queues.)
     rescued = tmp_path / 'rescued'
     out = subprocess.run([sys.executable, '-m', 'finger_bringup.bag', 'recover', str(bag),
                           '--output', str(rescued)], capture_output=True, text=True)

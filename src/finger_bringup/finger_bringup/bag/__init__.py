@@ -21,16 +21,25 @@ One job per module:
 
 See docs/recording.md.
 """
-from .definitions import (DEFINITION_SEPARATOR, _share_directory, is_stamped,  # noqa: F401
-                          message_definition, stamp_ns, type_description_hash,
-                          type_description_hash_or_empty)
-from .errors import BagError, BagExistsError, BagFullError  # noqa: F401
-from .mcap_file import DEFAULT_CHUNK_SIZE, LIBRARY, _LeanWriter  # noqa: F401
-from .metadata import (INFINITE_NS, ROS_DISTRO, ROSBAG2_VERSION, SERIALIZATION_FORMAT,  # noqa: F401
-                       STORAGE_ID, bag_metadata, dump_yaml, qos_profile_dict, qos_profiles_yaml)
-from .scan import mcap_summary, scan_mcap, topic_time_ranges  # noqa: F401
-from .writer import BagWriter, WriterStats  # noqa: F401
-from .info import BagInfo, TopicSummary, format_bag_info, read_bag_info  # noqa: F401
-from .recovery import RecoveryReport, recover_bag  # noqa: F401
-from .resume import resume_writer  # noqa: F401
-from .cli import main  # noqa: F401
+from .cli import main
+from .definitions import (DEFINITION_SEPARATOR, _share_directory, is_stamped, message_definition,
+                          stamp_ns, type_description_hash, type_description_hash_or_empty)
+from .errors import BagError, BagExistsError, BagFullError
+from .info import BagInfo, TopicSummary, format_bag_info, read_bag_info
+from .mcap_file import DEFAULT_CHUNK_SIZE, LIBRARY, _LeanWriter
+from .metadata import (INFINITE_NS, ROS_DISTRO, ROSBAG2_VERSION, SERIALIZATION_FORMAT, STORAGE_ID,
+                       bag_metadata, dump_yaml, qos_profile_dict, qos_profiles_yaml)
+from .recovery import RecoveryReport, recover_bag
+from .resume import resume_writer
+from .scan import mcap_summary, scan_mcap, topic_time_ranges
+from .writer import BagWriter, WriterStats
+
+__all__ = [
+    'DEFAULT_CHUNK_SIZE', 'DEFINITION_SEPARATOR', 'INFINITE_NS', 'LIBRARY', 'ROSBAG2_VERSION',
+    'ROS_DISTRO', 'SERIALIZATION_FORMAT', 'STORAGE_ID', 'BagError', 'BagExistsError',
+    'BagFullError', 'BagInfo', 'BagWriter', 'RecoveryReport', 'TopicSummary', 'WriterStats',
+    '_LeanWriter', '_share_directory', 'bag_metadata', 'dump_yaml', 'format_bag_info',
+    'is_stamped', 'main', 'mcap_summary', 'message_definition', 'qos_profile_dict',
+    'qos_profiles_yaml', 'read_bag_info', 'recover_bag', 'resume_writer', 'scan_mcap',
+    'stamp_ns', 'topic_time_ranges', 'type_description_hash', 'type_description_hash_or_empty',
+]
