@@ -207,6 +207,8 @@ class Recorder(Node):
         now = Counter(  # an endpoint discovered before its node is named _NODE_NAME_UNKNOWN_
             (info.node_namespace.rstrip('/') + '/' + info.node_name) for info in infos
             if info.node_name != _UNKNOWN_NODE)
+        if not now:
+            return False
         record = self._publisher_nodes.setdefault(name, {})
         changed = False
         for node, n in now.items():
