@@ -108,9 +108,10 @@ def _rewrite(src: Path, out_dir: Path, suffix: str, chunk_size: int) -> tuple[di
         target.unlink(missing_ok=True)
         if isinstance(exc, OSError) and exc.errno in DISK_FULL_ERRNOS or \
                 isinstance(exc, BagFullError):
-            raise BagError(f'{out_dir}: no space to write the recovered {src.name} '
-                           f'({shutil.disk_usage(out_dir).free} B free); recover with '
-                           '--output DIR on another disk') from None
+            free = shutil.disk_usage(out_dir).free
+            raise BagFullError(f'{out_dir}: no space to write the recovered {src.name} '
+                               f'({free} B free); recover with --output DIR on another disk',
+                               free_bytes=free, finalized=False, messages=0) from None
         raise
     return metadata, chunks, stopped, good_end
 
