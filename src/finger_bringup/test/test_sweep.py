@@ -127,3 +127,12 @@ def test_resume_after_a_kill_keeps_finished_points_and_equals_an_uninterrupted_r
     assert [canonical(r) for r in ref['records']] == [canonical(r) for r in res['records']]
     assert (out / 'map_adaptive.png').exists() and (out / 'map_classical.png').exists()
     assert 'C ' in (out / 'maps.md').read_text()
+
+
+def test_a_run_whose_tendons_go_slack_is_stopped_as_diverged():
+    # DESIGN.md: 1e6 N/m tendons on the compliant design (60 N pretension) unload within ~30 ms
+    rec = run_point({'scenario': 'contact_10k',
+                     'values': {'hand_sim_node.tendons.stiffness': 1e6, 'duration': 1.0}})
+    assert rec['class'] == 'diverged' and 'slack or at capacity for 50 ms' in rec['reason'], rec
+    t_stop = float(rec['reason'].split('t = ')[1].split(' s')[0])
+    assert 0.48 < t_stop < 1.0

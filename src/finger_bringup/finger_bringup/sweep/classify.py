@@ -7,7 +7,8 @@ after first contact. On it, with e = |Fd - Fe| (N) and Fe the measured force (3,
   instability, a non-finite state: ``SimulationInstabilityError``), or a tendon is slack
   (tension <= ``tendons.slack_threshold``) or at its capacity (``tendons.max_tension``)
   anywhere in the tail, or the tail's mean e exceeds ``max(|Fd|, 1 N)`` (contact lost or
-  the force doubled);
+  the force doubled); and, without waiting for the tail, a run whose tendons were slack or
+  at capacity for 50 ms in total (``point.ABORT_AFTER``) is stopped there as diverged;
 * **limit cycle**: not diverged, the oscillation amplitude A = max over axes of
   (max - min)/2 of Fe on the tail is at least ``LC_AMPLITUDE`` = 0.05 N, and it does not
   decay: A over the tail's second half >= ``LC_DECAY`` = 0.5 × A over its first half;

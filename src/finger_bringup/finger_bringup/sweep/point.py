@@ -20,10 +20,31 @@ from ..scenario import Scenario, deep_merge, load_scenario
 from .classify import DIVERGED, ERROR, classify
 from .grid import overrides, point_id
 
+#: total time (s) of slack or saturated tendons after which a run is stopped as diverged
+ABORT_AFTER = 0.05
 #: ``variant=scenario``: the scenario's own controller section, no variant file applied
 SCENARIO_VARIANT = 'scenario'
 #: metrics of ``report.compute_metrics`` copied into the record when present
 METRIC_KEYS = ('mean_error_norm', 'first_contact', 'overshoot_percent', 'settling_time')
+
+
+class _Aborted(Exception):
+    pass
+
+
+class _Watchdog:
+    """Stops a run once its tendons were slack or at capacity for ``ABORT_AFTER`` s in total."""
+
+    def __init__(self, tendons, dt: float):
+        self.lo, self.hi, self.dt, self.bad = tendons.slack_threshold, tendons.max_tension - 1e-9, dt, 0
+
+    def __call__(self, k, st, out):
+        ten = st.tension
+        if ten.min() <= self.lo or ten.max() >= self.hi:
+            self.bad += 1
+            if self.bad * self.dt >= ABORT_AFTER:
+                raise _Aborted(f'tendon slack or at capacity for {ABORT_AFTER * 1e3:.0f} ms '
+                               f'(run stopped at t = {st.t:.3f} s)')
 
 
 def build_scenario(point: dict) -> Scenario:
@@ -61,7 +82,9 @@ def run_point(point: dict) -> dict:
         td = scenario.sim_config.tendons
         rec.update(loop_stiffness(scenario, scenario.config['impedance_controller']
                                   ['ImpedanceNodeParams'].trajectory.theta_final))
-        ts = run_embedded(scenario)
+        ts = run_embedded(scenario, on_step=_Watchdog(td, scenario.control_dt))
+    except _Aborted as exc:
+        return {**rec, 'class': DIVERGED, 'reason': str(exc), 'tail_error': math.nan, 'amplitude': math.nan}
     except ConfigError as exc:
         return {**rec, 'class': ERROR, 'reason': ' '.join(str(exc).split())[:300],
                 'tail_error': math.nan, 'amplitude': math.nan}
