@@ -46,6 +46,8 @@ def test_classification_of_synthetic_runs():
     lost = _cls(lambda t: np.where(t > 0.7, 1.0, 0.0) * 6.0)   # force far off the demand
     assert lost['class'] == 'diverged' and 'tail error' in lost['reason']
     assert _cls(lambda t: np.where(t > 0.9, np.nan, 0.0))['class'] == 'diverged'
+    # a slow drift toward Fd (still converging) is not an oscillation
+    assert _cls(lambda t: 1.0 - 0.8 * (t - 0.5).clip(0))['class'] == 'converged'
     # a sub-threshold wobble is converged
     assert _cls(lambda t: 0.01 * np.sin(2 * np.pi * 40 * t))['class'] == 'converged'
 

@@ -10,7 +10,8 @@ after first contact. On it, with e = |Fd - Fe| (N) and Fe the measured force (3,
   the force doubled); and, without waiting for the tail, a run whose tendons were slack or
   at capacity for 50 ms in total (``point.ABORT_AFTER``) is stopped there as diverged;
 * **limit cycle**: not diverged, the oscillation amplitude A = max over axes of
-  (max - min)/2 of Fe on the tail is at least ``LC_AMPLITUDE`` = 0.05 N, and it does not
+  (max - min)/2 of Fe on the tail, after removing each axis' least-squares straight line
+  (a slow drift toward Fd is convergence, not oscillation), is at least ``LC_AMPLITUDE`` = 0.05 N, and it does not
   decay: A over the tail's second half >= ``LC_DECAY`` = 0.5 × A over its first half;
 * **converged**: the rest (a steady offset, e.g. classical impedance's, is converged: the
   accuracy is the separate ``tail_error``).
@@ -30,7 +31,14 @@ LC_DECAY = 0.5
 
 
 def _amplitude(fe: np.ndarray) -> float:
-    return float(np.max((fe.max(axis=0) - fe.min(axis=0)) / 2.0)) if len(fe) else 0.0
+    """max over axes of (max - min)/2 of fe (n, 3) after removing its least-squares line."""
+    if len(fe) < 3:
+        return 0.0
+    x = np.arange(len(fe), dtype=float)
+    x -= x.mean()
+    slope = (x @ (fe - fe.mean(axis=0))) / (x @ x)
+    res = fe - fe.mean(axis=0) - np.outer(x, slope)
+    return float(np.max((res.max(axis=0) - res.min(axis=0)) / 2.0))
 
 
 def classify(t, fd, fe, tension, contact, slack_threshold: float, max_tension: float) -> dict:
