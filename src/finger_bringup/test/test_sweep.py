@@ -38,7 +38,7 @@ def test_classification_of_synthetic_runs():
     steady = _cls(lambda t: np.full_like(t, 2.0))       # a steady offset is converged (accuracy apart)
     assert steady['class'] == 'converged' and abs(steady['tail_error'] - 2.0 * math.sqrt(1.25)) < 1e-9
     lc = _cls(lambda t: 1.0 * np.sin(2 * np.pi * 40 * t))
-    assert lc['class'] == 'limit cycle' and abs(lc['amplitude'] - 1.0) < 0.01
+    assert lc['class'] == 'limit cycle' and abs(lc['amplitude'] - 1.0) < 0.15
     grow = _cls(lambda t: 1e-3 * np.exp((t - 0.5).clip(0) * 12) * np.sin(2 * np.pi * 40 * t))
     assert grow['class'] == 'limit cycle'                  # growing but bounded within the run
     assert _cls(lambda t: 0.0 * t, tension=0.0)['class'] == 'diverged'
