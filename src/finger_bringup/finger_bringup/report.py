@@ -23,6 +23,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 
 import numpy as np
@@ -158,8 +159,19 @@ def parse_set(items) -> dict:
         node = out
         for p in parts[:-1]:
             node = node.setdefault(p, {})
-        node[parts[-1]] = yaml.safe_load(value)
+        v = yaml.safe_load(value)
+        if isinstance(v, str) and _NUMBER.match(v.strip()):
+            v = float(v)    # '1e6': YAML 1.1 reads it as a string; a number here, as in --grid
+        node[parts[-1]] = v
     return out
+
+
+_NUMBER = re.compile(r'^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$')
+
+
+def set_keys(items) -> set:
+    """The dotted keys of ``--set`` items (to name ``--set`` as the source of their errors)."""
+    return {item.partition('=')[0].strip() for item in items or ()}
 
 
 # ---------------------------------------------------------------------------- metrics
@@ -404,7 +416,8 @@ def main(argv=None) -> int:
         results = run_report(ns.out, ns.scenarios, ns.controllers, plots=not ns.no_plots,
                              overrides=parse_set(ns.set))
     except ConfigError as exc:
-        print(f'[report] invalid configuration: {exc}', file=sys.stderr)
+        where = f'--set {exc.key}: {exc.reason}' if exc.key in set_keys(ns.set) else exc
+        print(f'[report] invalid configuration: {where}', file=sys.stderr)
         return 2
     print(markdown_table(results))
     failed = [f'{n}/{c}' for n, per in results.items() for c, m in per.items() if 'error' in m]
