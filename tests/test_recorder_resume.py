@@ -17,11 +17,9 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
-import uuid
 from pathlib import Path
 
 import pytest
@@ -29,6 +27,9 @@ import yaml
 
 from finger_bringup.recorder import GRAPH_TOPICS
 from test_recorder_integration import graph_env  # noqa: F401 - the fixture
+
+sys.path.insert(0, str(Path(__file__).parents[1] / 'src' / 'finger_bringup' / 'test'))
+from test_bag_files import tmpfs  # noqa: E402,F401 - the fixture: a 2 MiB tmpfs (needs root)
 from test_recorder_integration import (STEP_NS, Publishers, StatusWatcher, check_values,
                                        publisher_groups, read_rosbags, start_recorder,
                                        stop_recorder)
@@ -115,21 +116,6 @@ def test_sigkill_then_resume_loses_nothing_outside_the_reported_gap(tmp_path, gr
     lost = sum(report['steps'][t] - len(seen[t]) for t in GRAPH_TOPICS)
     print(f'\nkill + resume: {sum(counts.values())} messages in 2 files, {lost} lost in the gap '
           f'{gap["start_ns"] / 1e9:.3f}..{gap["end_ns"] / 1e9:.3f} s')
-
-
-@pytest.fixture
-def tmpfs(tmp_path):
-    """A 2 MiB tmpfs (skipped where this process may not mount one)."""
-    mount = tmp_path / f'tmpfs_{uuid.uuid4().hex[:6]}'
-    mount.mkdir()
-    if os.geteuid() != 0 or shutil.which('mount') is None or subprocess.run(
-            ['mount', '-t', 'tmpfs', '-o', 'size=2m', 'tmpfs', str(mount)],
-            capture_output=True).returncode != 0:
-        pytest.skip('cannot mount a tmpfs here (needs root)')
-    try:
-        yield mount
-    finally:
-        subprocess.run(['umount', '-l', str(mount)], check=False)
 
 
 def test_full_disk_stops_the_recorder_with_status_3_and_a_closed_bag(tmpfs, tmp_path,
