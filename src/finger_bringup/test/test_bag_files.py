@@ -260,3 +260,14 @@ def test_recover_output_rescues_a_killed_bag_from_a_full_disk(tmpfs, tmp_path, t
     assert info.finalized and not info.problems and info.message_count > 0
     for ks in steps_per_topic(out).values():
         assert ks == list(range(len(ks)))
+
+
+def test_a_disk_full_before_the_first_message_is_refused_at_once(tmpfs):
+    with open(tmpfs / 'filler', 'wb') as filler:
+        with pytest.raises(OSError):
+            while True:
+                filler.write(bytes(65536))
+                filler.flush()
+    with pytest.raises(BagFullError, match=r'disk full before the first message \(\d+ B free\)'):
+        BagWriter(tmpfs / 'bag', reserve=256 * 1024)
+    assert list((tmpfs / 'bag').iterdir()) == []  # the reserve's partial file is gone

@@ -99,6 +99,7 @@ class BagWriter:
             try:
                 self._reserve = SpaceReserve(self.path / f'.{self.file_name}.reserve', reserve)
             except OSError as exc:
+                (self.path / f'.{self.file_name}.reserve').unlink(missing_ok=True)
                 if exc.errno not in DISK_FULL_ERRNOS:
                     raise
                 raise BagFullError(f'bag {self.path}: disk full before the first message '
