@@ -31,9 +31,11 @@ THIRD_PARTY = {
     'PIL': 'python3-pil',
     'setuptools': 'python3-setuptools',
     'catkin_pkg': 'python3-catkin-pkg',
+    'pytest': 'python3-pytest',          # finger_bringup.testing, the pytest plugin
     # no distribution packages: the keys that install the PyPI wheels (pinned in requirements.txt)
     'mujoco': 'python3-mujoco-pip',
     'rosbags': 'python3-rosbags-pip',
+    'distributed': 'python3-distributed-pip',   # finger_bringup.sweep --engine (Dask)
     # rosdistro has no key for the mcap package itself; mcap-ros2-support (pinned too) is the
     # key whose pip install brings it
     'mcap': 'mcap-ros2-support',

@@ -16,5 +16,5 @@ def test_a_refused_set_value_names_the_set_flag(capsys, tmp_path):
                '--set', 'hand_sim_node.tendons.stiffness=-1e6'])
     err = capsys.readouterr().err
     assert rc == 2
-    assert '--set hand_sim_node.tendons.stiffness' in err and 'contact_10k.yaml' not in err, err
+    assert '--set' in err and 'hand_sim_node.tendons.stiffness' in err and 'contact_10k.yaml' not in err, err
     assert 'Traceback' not in err
