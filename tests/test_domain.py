@@ -97,4 +97,8 @@ def test_foreign_publisher_during_a_run_fails_it_repeating_the_reason(tmp_path):
         code = run.stop()
     assert code not in (0, 130), run.text
     reason = [line for line in run.lines if line.startswith('[graph] ERROR')]
-    assert reason and '/tendon_commands' in reason[0] and 'intruder' in reason[0], run.text
+    # the runner's own ERROR line repeats the simulator's: the topic and the node it named
+    sim_log = (tmp_path / 'run' / 'hand_sim_node.log').read_text()
+    named = re.search(r'foreign publisher on /tendon_commands: node (\S+)', sim_log)
+    assert named, sim_log
+    assert reason and '/tendon_commands' in reason[0] and named.group(1).rstrip(':') in reason[0], run.text
