@@ -69,8 +69,8 @@ def test_domain_auto_runs_two_graphs_side_by_side(tmp_path):
         # each graph alone on its domain: exactly one state per step, nothing of the other
         assert _steps(got['/joint_states']) == list(range(701))
         assert _steps(got['/fingertip_wrench']) == list(range(701))
-        # the sidecar of the bag says who published: the graph's own nodes only
-        side = json.loads((tmp_path / f'bag{i}' / 'publishers.json').read_text())
+        # the run's sidecar says who published: the graph's own nodes only
+        side = json.loads((tmp_path / f'run{i}' / 'publishers.json').read_text())
         assert side['ros_domain'] == domains[i]
         assert side['publishers']['/joint_states'] == ['/hand_sim_node']
         assert side['publishers']['/tendon_commands'] == ['/tendon_controller']

@@ -118,3 +118,6 @@ def test_recorder_on_a_full_disk_is_not_restarted_and_the_run_goes_on(tmp_path):
             assert runner.procs == []
     assert 'disk full' in runner.recorder_notes[-1] and str(tmp_path / 'bag') in runner.recorder_notes[-1]
     assert f'status {RECORDER_DISK_FULL_STATUS}' in runner.recorder_notes[-1]
+    # the runner's constant is the recorder's own (where the recorder defines one)
+    from finger_bringup import recorder
+    assert getattr(recorder, 'EXIT_DISK_FULL', RECORDER_DISK_FULL_STATUS) == RECORDER_DISK_FULL_STATUS

@@ -161,7 +161,7 @@ def choose_domain(arg: str | None, env: dict) -> bool:
 class PublisherLedger:
     """Which nodes published on which of ``topics`` during a run, sampled from the ROS graph
     (``sample`` at most once per ``period`` s), written as a sidecar (``publishers.json``)
-    next to the run's logs and in its bag directory."""
+    next to the run's logs (the recorder also lists a bag's publishers in its metadata)."""
 
     def __init__(self, node, topics, period: float = 1.0):
         self.node, self.topics, self.period = node, tuple(topics), period

@@ -125,7 +125,7 @@ class GraphRunner:
         self._hurry = False
         self._probe = None
         self._ctx = None
-        #: which nodes published on the graph's topics (publishers.json in the run dir and bag)
+        #: which nodes published on the graph's topics (publishers.json in the run dir)
         self.ledger: PublisherLedger | None = None
 
     @property
@@ -175,7 +175,7 @@ class GraphRunner:
         import rclpy
         if self.ledger is not None:
             self.ledger.sample(force=True)
-            self.ledger.write([self.run_dir, self.record], self.domain)
+            self.ledger.write([self.run_dir], self.domain)
             self.ledger = None
         if self._probe is not None:
             self._probe.destroy_node()

@@ -23,9 +23,10 @@ GRAPH: tuple[NodeSpec, ...] = (
 )
 #: Optional recorder (on by default in the demo).
 RECORDER = NodeSpec('recorder', 'finger_bringup', 'recorder')
-#: The recorder's exit status when the disk is full (ENOSPC/EDQUOT; 28 = errno ENOSPC): the
-#: graph runner does not restart it then, and the run goes on unrecorded (README, "Exit statuses").
-RECORDER_DISK_FULL_STATUS = 28
+#: The recorder's exit status when the disk is full (ENOSPC/EDQUOT; ``recorder.EXIT_DISK_FULL``):
+#: the graph runner does not restart it then, and the run goes on unrecorded (README, "The
+#: recorder is an observer").
+RECORDER_DISK_FULL_STATUS = 3
 
 #: Sections of a scenario file that are not node parameters.
 SCENARIO_KEYS = ('name', 'description', 'duration', 'lockstep_delay', 'paper', 'metrics')
