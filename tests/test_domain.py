@@ -69,8 +69,8 @@ def test_domain_auto_runs_two_graphs_side_by_side(tmp_path):
         # each graph alone on its domain: exactly one state per step, nothing of the other
         assert _steps(got['/joint_states']) == list(range(701))
         assert _steps(got['/fingertip_wrench']) == list(range(701))
-        # the sidecar of the bag says who published: the graph's own nodes only
-        side = json.loads((tmp_path / f'bag{i}' / 'publishers.json').read_text())
+        # the run's sidecar says who published: the graph's own nodes only
+        side = json.loads((tmp_path / f'run{i}' / 'publishers.json').read_text())
         assert side['ros_domain'] == domains[i]
         assert side['publishers']['/joint_states'] == ['/hand_sim_node']
         assert side['publishers']['/tendon_commands'] == ['/tendon_controller']
@@ -97,4 +97,8 @@ def test_foreign_publisher_during_a_run_fails_it_repeating_the_reason(tmp_path):
         code = run.stop()
     assert code not in (0, 130), run.text
     reason = [line for line in run.lines if line.startswith('[graph] ERROR')]
-    assert reason and '/tendon_commands' in reason[0] and 'intruder' in reason[0], run.text
+    # the runner's own ERROR line repeats the simulator's: the topic and the node it named
+    sim_log = (tmp_path / 'run' / 'hand_sim_node.log').read_text()
+    named = re.search(r'foreign publisher on /tendon_commands: node (\S+)', sim_log)
+    assert named, sim_log
+    assert reason and '/tendon_commands' in reason[0] and named.group(1).rstrip(':') in reason[0], run.text
