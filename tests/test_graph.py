@@ -6,7 +6,6 @@
 * killing any node makes the graph runner name it and exit non-zero.
 """
 import os
-import re
 import signal
 import subprocess
 import sys

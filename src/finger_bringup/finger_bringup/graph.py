@@ -32,63 +32,15 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
 
 from finger_core.errors import ConfigError
 
 from .domain import LOOP_TOPICS, PROBE_PREFIX, PublisherLedger, choose_domain, describe, other_graph
 from .graph_spec import (GRAPH, RECORDER, RECORDER_DISK_FULL_STATUS, NodeSpec, scenario_overrides,
                          startup_parameters)
+from .processes import (GraphError, Proc, _die_with_parent, _is_startup_config_error,  # noqa: F401
+                        executable_path)  # (Proc, GraphError, executable_path: used by the bench and tests)
 from .scenario import Scenario, load_scenario
-
-
-def _die_with_parent():
-    """In the child: receive SIGTERM if the runner dies (even by SIGKILL), so no node outlives it."""
-    try:
-        import ctypes
-        libc = ctypes.CDLL('libc.so.6', use_errno=True)
-        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except OSError:
-        pass
-
-
-def executable_path(spec: NodeSpec) -> str:
-    from ament_index_python.packages import get_package_prefix
-    return os.path.join(get_package_prefix(spec.package), 'lib', spec.package, spec.executable)
-
-
-@dataclass
-class Proc:
-    spec: NodeSpec
-    popen: subprocess.Popen
-    log_path: str
-    argv: list = field(default_factory=list)
-
-    def tail(self, n: int = 15) -> str:
-        try:
-            with open(self.log_path, 'rb') as fh:
-                lines = fh.read().decode(errors='replace').splitlines()
-            return '\n'.join(lines[-n:])
-        except OSError:
-            return ''
-
-    def reason(self) -> str | None:
-        """The node's own last ERROR line (what it said when it gave up), if any."""
-        errors = [line for line in self.tail(200).splitlines() if 'ERROR' in line]
-        return errors[-1].strip() if errors else None
-
-
-class GraphError(RuntimeError):
-    """The graph failed; ``code`` is the runner's exit status (1, or 2 for bad configuration)."""
-
-    def __init__(self, message: str, code: int = 1):
-        super().__init__(message)
-        self.code = code
-
-
-def _is_startup_config_error(dead: list[Proc]) -> bool:
-    """A node that exits 2 before the graph is up refused its configuration (e.g. a bad ``-p``)."""
-    return bool(dead) and all(p.popen.returncode == 2 for p in dead)
 
 
 class GraphRunner:
@@ -317,6 +269,7 @@ class GraphRunner:
             dead = self.dead()
             if sim is not None and sim in dead and sim.popen.returncode == 0 and len(dead) == 1:
                 self.log(f'[graph] scenario finished ({self.scenario.name})')
+                self.wait_for_recorder()
                 return 0
             if any(p.popen.returncode == 2 for p in dead):
                 # status 2 is a node refusing its configuration: restarting it cannot help
@@ -331,6 +284,41 @@ class GraphRunner:
             if self.ledger is not None:
                 self.ledger.sample()
             time.sleep(poll)
+
+    def wait_for_recorder(self, timeout: float = 30.0) -> None:
+        """Lockstep, at the scenario's end: the recorder trails the graph under load, and what a
+        node has sent but the recorder not yet received dies with the node. So before the
+        nodes are stopped, wait (at most ``timeout`` s) until the recorder's ``~/status``
+        counts every loop topic it records up to the last step."""
+        rec = next((p for p in self.procs if p.spec is RECORDER and p.popen.poll() is None), None)
+        if rec is None or self._probe is None or \
+                self.scenario.config['hand_sim_node']['SimNodeParams'].mode != 'lockstep':
+            return
+        from diagnostic_msgs.msg import DiagnosticStatus
+        from rclpy.executors import SingleThreadedExecutor
+        want = self.scenario.steps + 1 - self.scenario.lockstep_delay
+        counts: dict[str, int] = {}
+
+        def on_status(msg):
+            counts.update({kv.key[len('count '):]: int(kv.value) for kv in msg.values
+                           if kv.key.startswith('count ')})
+
+        sub = self._probe.create_subscription(DiagnosticStatus, f'/{RECORDER.name}/status', on_status, 10)
+        executor = SingleThreadedExecutor(context=self._ctx)
+        executor.add_node(self._probe)
+        deadline = time.monotonic() + timeout
+        try:
+            while rec.popen.poll() is None and not self._hurry:
+                if '/joint_states' in counts and all(n >= want for t, n in counts.items() if t in LOOP_TOPICS):
+                    return
+                if time.monotonic() > deadline:
+                    self.log(f'[graph] WARNING: the recorder had not caught up after {timeout} s: {counts}')
+                    return
+                executor.spin_once(timeout_sec=0.05)
+        finally:
+            executor.remove_node(self._probe)
+            executor.shutdown()
+            self._probe.destroy_subscription(sub)
 
     def hurry(self):
         """A second Ctrl-C during stop(): escalate at once instead of waiting out the grace."""

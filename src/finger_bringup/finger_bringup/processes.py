@@ -1,0 +1,60 @@
+"""The graph runner's node processes: how one is started (its executable where ``ros2 run``
+looks, dying with the runner), its log, the reason it gave when it died, and the runner's
+error type."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+from dataclasses import dataclass, field
+
+from .graph_spec import NodeSpec
+
+
+def _die_with_parent():
+    """In the child: receive SIGTERM if the runner dies (even by SIGKILL), so no node outlives it."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL('libc.so.6', use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def executable_path(spec: NodeSpec) -> str:
+    from ament_index_python.packages import get_package_prefix
+    return os.path.join(get_package_prefix(spec.package), 'lib', spec.package, spec.executable)
+
+
+@dataclass
+class Proc:
+    spec: NodeSpec
+    popen: subprocess.Popen
+    log_path: str
+    argv: list = field(default_factory=list)
+
+    def tail(self, n: int = 15) -> str:
+        try:
+            with open(self.log_path, 'rb') as fh:
+                lines = fh.read().decode(errors='replace').splitlines()
+            return '\n'.join(lines[-n:])
+        except OSError:
+            return ''
+
+    def reason(self) -> str | None:
+        """The node's own last ERROR line (what it said when it gave up), if any."""
+        errors = [line for line in self.tail(200).splitlines() if 'ERROR' in line]
+        return errors[-1].strip() if errors else None
+
+
+class GraphError(RuntimeError):
+    """The graph failed; ``code`` is the runner's exit status (1, or 2 for bad configuration)."""
+
+    def __init__(self, message: str, code: int = 1):
+        super().__init__(message)
+        self.code = code
+
+
+def _is_startup_config_error(dead: list[Proc]) -> bool:
+    """A node that exits 2 before the graph is up refused its configuration (e.g. a bad ``-p``)."""
+    return bool(dead) and all(p.popen.returncode == 2 for p in dead)
