@@ -11,9 +11,9 @@ adapted once per topic to transient-local / best-effort publishers as rosbag2 do
 
 To keep up with the whole graph (13 topics at 1 kHz) on a shared 2-core machine the node
 does not hand each message to the executor (75-100 µs of executor overhead per message
-measured here); :meth:`Recorder.spin` waits on one reused wait set holding the
-subscriptions and takes every queued message directly (as rclpy's ``wait_for_message``
-does): 25-30 µs per message including the write, a quarter to a third of one core. The
+measured here); :meth:`Recorder.spin` serves the subscriptions with the graph's
+executor-free loop (:class:`finger_ros.take_loop.TakeLoop`: one reused wait set, every
+queued message taken directly): 25-30 µs per message including the write, a quarter to a third of one core. The
 executor still runs ten times a second for the node's services (parameters).
 
 SIGINT and SIGTERM stop the loop; the node then takes what is still queued, finalizes the
@@ -38,18 +38,15 @@ See docs/recording.md.
 """
 from __future__ import annotations
 
-import signal
-from collections import Counter
 import sys
-import threading
 import time
+from collections import Counter
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidTopicNameException, ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -60,6 +57,7 @@ from finger_bringup.bag.writer import RESERVE_BYTES
 from finger_bringup.recorder_topics import (GRAPH_TOPICS, message_class,  # noqa: F401
                                             offered_qos, parse_topic_specs, topic_specs)
 from finger_core.errors import ConfigError
+from finger_ros.take_loop import StopSignals, TakeLoop, TakeLoopGroup, spin_take_loop
 
 DEFAULT_QOS_DEPTH = 1000
 _WAIT_TIMEOUT_NS = 10_000_000  # longest wait for data before looking at every queue anyway
@@ -78,9 +76,9 @@ EXIT_DISK_FULL = 3
 class Recorder(Node):
     """Records ``topics`` into the bag directory ``output`` (see the module docstring)."""
 
-    def __init__(self, *, stop_event: threading.Event | None = None, **kwargs):
+    def __init__(self, *, stop: StopSignals | None = None, **kwargs):
         super().__init__('recorder', **kwargs)
-        self._stop_event = stop_event or threading.Event()
+        self._stop = stop or StopSignals()
         self.declare_parameter('output', '', ParameterDescriptor(
             description='Bag directory to create (must not exist; never overwritten). '
                         'Empty: rosbag2_YYYY_MM_DD-HH_MM_SS in the working directory.',
@@ -144,19 +142,21 @@ class Recorder(Node):
         self._callbacks = [self._make_callback(slot) for slot in range(len(self._topics))]
         self._qos_decided = [False] * len(self._topics)
         self._subs = []
+        self._group = TakeLoopGroup()  # taken by the loop only, never by the executor
+        self._loop: TakeLoop | None = None
+        self._sample_delay = True  # the next message taken samples the queueing delay
         self._closed = False
         try:
             for slot, (name, _) in enumerate(self._topics):
                 self._subs.append(self.create_subscription(
-                    self._classes[slot], name, self._callbacks[slot], self._qos, raw=True))
+                    self._classes[slot], name, self._callbacks[slot], self._qos, raw=True,
+                    callback_group=self._group))
             self._status_pub = self.create_publisher(DiagnosticStatus, '~/status', 10)
         except BaseException:
             self._bag.close()
             raise
-        self._entries = [(sub.handle, sub.msg_type, sub.callback) for sub in self._subs]
         self._last_status = 0.0
         self._last_chunks = 0
-        self._wakeups = 0
         self._cpu_start = time.process_time()
         self.get_logger().info(
             f'recording {len(self._topics)} topics to {self._bag.path} '
@@ -168,6 +168,11 @@ class Recorder(Node):
         write = self._bag.write
 
         def on_message(data: bytes, info: dict | None = None) -> None:
+            if self._sample_delay and info:  # queueing delay, sampled once per wake-up
+                self._sample_delay = False
+                delay = time.time_ns() - (info.get('received_timestamp') or 0)
+                if self._max_delay_ns < delay < 10**11:
+                    self._max_delay_ns = delay
             channel = channels[slot]
             if channel is None:
                 channel = self._open_channel(slot)
@@ -233,46 +238,39 @@ class Recorder(Node):
     # -- loop --------------------------------------------------------------------------
     def request_stop(self) -> None:
         """Ask :meth:`spin` to return (safe from a signal handler)."""
-        self._stop_event.set()
+        self._stop.request()
+
+    def _new_loop(self) -> TakeLoop:
+        return TakeLoop(self, list(zip(self._subs, self._callbacks)), with_info=True)
+
+    @property
+    def _wakeups(self) -> int:
+        return self._loop.wakeups if self._loop is not None else 0
 
     def spin(self, executor=None) -> None:
         """Record until :meth:`request_stop` (SIGINT/SIGTERM in ``main``) or shutdown.
 
         Waits until any subscription has data (at most 10 ms), 0.5 ms more for the rest of
-        the step's messages, then takes everything queued on every subscription. The wait
-        set only wakes the loop: with Fast DDS a reader can hold a sample the wait set does
-        not report as ready (seen here at 1 kHz, and for the last sample of a burst until
-        the next one arrives), so readiness is not trusted.
+        the step's messages, then takes everything queued on every subscription
+        (:func:`finger_ros.take_loop.spin_take_loop`; the wait set only wakes the loop, its
+        readiness is not trusted). Ten times a second: QoS adaptation, the executor (the
+        node's services), the bag's chunk interval, the publisher record and the status.
         """
-        if executor is None:
-            executor = SingleThreadedExecutor(context=self.context)
-            executor.add_node(self)
-        wait_set = _rclpy.WaitSet(len(self._subs), 0, 0, 0, 0, 0, self.context.handle)
-        next_housekeeping = 0.0
-        while not self._stop_event.is_set() and self.context.ok():
-            wait_set.clear_entities()
-            for sub in self._subs:
-                wait_set.add_subscription(sub.handle)
-            wait_set.wait(_WAIT_TIMEOUT_NS)
-            self._wakeups += 1
-            time.sleep(_BATCH_DELAY)  # let the rest of this step's messages arrive
-            first = True
-            for handle, msg_type, callback in self._entries:
-                while (taken := handle.take_message(msg_type, True)) is not None:
-                    if first:  # queueing delay, sampled once per wake-up
-                        first = False
-                        delay = time.time_ns() - (taken[1].get('received_timestamp') or 0)
-                        if self._max_delay_ns < delay < 10**11:
-                            self._max_delay_ns = delay
-                    callback(*taken)
-            now = time.monotonic()
-            if now >= next_housekeeping:
-                next_housekeeping = now + _HOUSEKEEPING_PERIOD
-                self._adapt_qos()
-                executor.spin_once(timeout_sec=0)
-                self._bag.poll()
-                self._track_publishers(now)
-                self._maybe_publish_status(now)
+        self._loop = self._new_loop()
+
+        def after_take(_taken: int) -> None:
+            self._sample_delay = True
+
+        def housekeeping(now: float) -> None:
+            self._adapt_qos()
+            self._bag.poll()
+            self._track_publishers(now)
+            self._maybe_publish_status(now)
+
+        spin_take_loop(self, self._loop, self._stop, after_take=after_take,
+                       housekeeping=housekeeping, executor=executor, wait_ns=_WAIT_TIMEOUT_NS,
+                       batch_delay=_BATCH_DELAY, period=_HOUSEKEEPING_PERIOD,
+                       idle_period=_HOUSEKEEPING_PERIOD)
 
     def _adapt_qos(self) -> None:
         """Match what the publishers offer, once per topic, as rosbag2 does.
@@ -294,7 +292,7 @@ class Recorder(Node):
             latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
             if not best_effort and not latched:
                 continue
-            self._take_all(slot)
+            self._loop.take_all()  # what the old subscription holds
             if self._channels[slot] is not None:  # data already flows: keep what works
                 continue
             qos = QoSProfile(
@@ -303,27 +301,24 @@ class Recorder(Node):
                              else ReliabilityPolicy.RELIABLE),
                 durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
                             else DurabilityPolicy.VOLATILE))
-            self.destroy_subscription(self._subs[slot])
+            old = self._subs[slot]
             sub = self.create_subscription(self._classes[slot], name, self._callbacks[slot], qos,
-                                           raw=True)
+                                           raw=True, callback_group=self._group)
+            self._loop.replace(old, sub, self._callbacks[slot])
             self._subs[slot] = sub
-            self._entries[slot] = (sub.handle, sub.msg_type, sub.callback)
+            self.destroy_subscription(old)
             self.get_logger().info(
                 f'{name}: publishers offer {"best-effort" if best_effort else "reliable"}, '
                 f'{"transient-local" if latched else "volatile"}; subscription adapted'
                 + (' (messages may be lost)' if best_effort else ''))
 
-    def _take_all(self, slot: int) -> int:
-        handle, msg_type, callback = self._entries[slot]
-        n = 0
-        with handle:
-            while (taken := handle.take_message(msg_type, True)) is not None:
-                callback(*taken)
-                n += 1
-        return n
-
     def _drain(self) -> int:
-        return sum(self._take_all(slot) for slot in range(len(self._entries)))
+        """Take what is still queued on every subscription (at shutdown)."""
+        loop = self._new_loop()
+        try:
+            return loop.take_all()
+        finally:
+            loop.destroy()
 
     # -- status ------------------------------------------------------------------------
     def _maybe_publish_status(self, now: float) -> None:
@@ -397,41 +392,37 @@ class Recorder(Node):
             f'{self._max_delay_ns / 1e6:.1f} ms): {counts}')
 
 
-
 def main(args=None) -> int:
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    previous = {sig: signal.signal(sig, lambda *_: stop.set())
-                for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
     status = 0
-    try:
-        node = Recorder(stop_event=stop)
-        node.spin()
-    except BagFullError as exc:  # the bag closed itself at its last complete chunk
-        if node is None:
-            print(f'[ERROR] [recorder]: {exc}; exit status {EXIT_DISK_FULL}', file=sys.stderr,
-                  flush=True)
-            status = EXIT_DISK_FULL
-        else:
-            node.disk_full = exc
-    except (ConfigError, BagError, ParameterException, InvalidTopicNameException) as exc:
-        print(f'[ERROR] [recorder]: {exc}', file=sys.stderr, flush=True)
-        status = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.close()
-            if node.disk_full is not None:
-                print(f'[ERROR] [recorder]: {node.disk_full}; exit status {EXIT_DISK_FULL}',
+    with StopSignals() as stop:
+        try:
+            node = Recorder(stop=stop)
+            node.spin()
+        except BagFullError as exc:  # the bag closed itself at its last complete chunk
+            if node is None:
+                print(f'[ERROR] [recorder]: {exc}; exit status {EXIT_DISK_FULL}',
                       file=sys.stderr, flush=True)
                 status = EXIT_DISK_FULL
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+            else:
+                node.disk_full = exc
+        except (ConfigError, BagError, ParameterException, InvalidTopicNameException) as exc:
+            print(f'[ERROR] [recorder]: {exc}', file=sys.stderr, flush=True)
+            status = 2
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            if node is not None:
+                node.close()
+                if node.disk_full is not None:
+                    print(f'[ERROR] [recorder]: {node.disk_full}; exit status {EXIT_DISK_FULL}',
+                          file=sys.stderr, flush=True)
+                    status = EXIT_DISK_FULL
+                node.destroy_node()
+            rclpy.try_shutdown()
     return status
+
 
 if __name__ == '__main__':
     sys.exit(main())
