@@ -16,11 +16,10 @@ import json
 import math
 import os
 import sys
-from collections import deque
-
 import numpy as np
 
 from finger_core.errors import ConfigError, FingerError
+from finger_core.lockstep import LockstepQueue
 
 from .loop import CONTACT_FORCE, ControlStack, make_simulator
 from .run_dir import write_run
@@ -64,11 +63,9 @@ def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | Non
     sim = make_simulator(scenario)
     stack = ControlStack(scenario)
     n = scenario.steps
-    delay = scenario.lockstep_delay
     ts = TimeSeries(n + 1)
     rows: list = []
-    hold = np.asarray(sim.initial_spool_command(), dtype=float)
-    queue: deque = deque()
+    queue = LockstepQueue(scenario.lockstep_delay, sim.initial_spool_command())
     bar = None
     if progress:
         from tqdm import tqdm
@@ -88,8 +85,8 @@ def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | Non
                 rendered = True
             if k == n:
                 break
-            queue.append(out.cmd)
-            set_cmd(hold if k - delay + 1 < 0 else queue.popleft())
+            queue.put(k, out.cmd)
+            set_cmd(queue.pop(k))  # command k - D + 1, or the hold
             sim_step()
             if bar is not None:
                 bar.update(1)

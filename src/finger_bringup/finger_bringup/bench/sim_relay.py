@@ -18,6 +18,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
+from finger_core.lockstep import ACCEPT, LockstepQueue
 from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
 from finger_ros.stamps import stamp_to_ns
 from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_READER_QOS, READY_TOPIC, Histogram,
@@ -51,7 +52,7 @@ class SimRelay(Node):
             m.header.frame_id = BASE_FRAME
         self.k = 0
         self.done = False
-        self._pending: set[int] = set()
+        self._queue = LockstepQueue(delay, [0.0] * 4)  # only the stamps matter here
         self._pub_ns = [0] * RING
         self._latest, self._applied = -1, -1
         self.latency, self.lateness, self.interval = Histogram(), Histogram(), Histogram()
@@ -69,7 +70,8 @@ class SimRelay(Node):
             return
         self.latency.add(time.monotonic_ns() - self._pub_ns[j & (RING - 1)])
         self._answered = True
-        self._pending.add(j)
+        if self._queue.classify(j, self.k) == ACCEPT:  # a re-sent one is harmless
+            self._queue.put(j, j)
         self._advance()
 
     def _publish(self):
@@ -104,11 +106,9 @@ class SimRelay(Node):
 
     def _advance(self):
         while not self.done:
-            need = self.k - self.delay + 1
-            if need >= 0:
-                if need not in self._pending:
+            if self._queue.needed(self.k) >= 0:
+                if self._queue.pop(self.k) is None:
                     return
-                self._pending.discard(need)
             elif not self._answered:
                 return  # hand_sim_node's start-up handshake: state 0 goes round first
             self.k += 1
