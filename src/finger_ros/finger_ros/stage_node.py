@@ -26,13 +26,6 @@ from finger_ros.readiness import ReadinessAnnouncer
 from finger_ros.stamps import stamp_to_ns
 from finger_ros.take_loop import StopSignals, TakeLoop, TakeLoopGroup, spin_take_loop, tune_gc
 
-# Re-exported for the importers not yet switched to the new modules at the issue 13 merge
-# (hand_sim_node.node, finger_bringup.bench); new code imports from the modules themselves.
-from finger_ros.readiness import (READY_READER_QOS, READY_SETTLE, READY_TOPIC,  # noqa: F401
-                                  endpoints_complete, parse_announcement)
-from finger_ros.stats import Histogram  # noqa: F401
-from finger_ros.take_loop import HOUSEKEEPING_PERIOD, LOOP_WAIT_NS  # noqa: F401
-
 #: More completed steps than this in one take: a realtime node behind; compute the newest only.
 BACKLOG_SKIP = 10
 

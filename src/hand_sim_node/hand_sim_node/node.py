@@ -32,7 +32,7 @@ the node. Exit statuses: 0 finished or stopped, 1 graph not up, 3 physics diverg
 publisher.
 
 Both modes run in one thread without an executor on the hot path: commands are taken from
-``/tendon_commands`` by a ``finger_ros.stage_node.TakeLoop``; the executor serves the node's
+``/tendon_commands`` by a ``finger_ros.take_loop.TakeLoop``; the executor serves the node's
 parameter services and ``/loop_ready`` a few times a second.
 
 Run-time parameters: the physics ones go to ``FingerSimulator.reconfigure`` (which refuses
@@ -69,8 +69,9 @@ from finger_ros.conversions import joint_state_converter, raw_stamp_ns
 from finger_ros.node_main import run_node
 from finger_ros.params import DataclassParameters
 from finger_ros.qos import COMMAND_QOS, DIAGNOSTICS_QOS, LATCHED_QOS
-from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, Histogram, StopSignals,
-                                   TakeLoop, TakeLoopGroup, tune_gc)
+from finger_ros.stats import Histogram
+from finger_ros.take_loop import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, StopSignals, TakeLoop,
+                                  TakeLoopGroup, tune_gc)
 
 from . import diagnostics as diag
 from .command_gate import ACCEPT, DUPLICATE, CommandGate

@@ -6,7 +6,7 @@ real_time_factor`` of wall time). Waiting is delegated to the caller's ``wait(ti
 deadline). A period that starts more than one period late counts the whole periods it
 missed and skips them, keeping the absolute schedule (no catching up in a burst).
 
-Instrumentation (fixed memory, ``finger_ros.stage_node.Histogram``): each period's start
+Instrumentation (fixed memory, ``finger_ros.stats.Histogram``): each period's start
 lateness against its deadline and the interval between consecutive period starts.
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 from typing import Callable
 
-from finger_ros.stage_node import Histogram
+from finger_ros.stats import Histogram
 
 
 class RealtimePacer:

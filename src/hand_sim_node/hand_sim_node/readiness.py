@@ -13,7 +13,7 @@ import time
 import rclpy
 from std_msgs.msg import String
 
-from finger_ros.stage_node import READY_READER_QOS, READY_TOPIC, endpoints_complete, parse_announcement
+from finger_ros.readiness import READY_READER_QOS, READY_TOPIC, endpoints_complete, parse_announcement
 
 #: Seconds the start condition must hold before the loop starts.
 _GRAPH_SETTLE = 0.5

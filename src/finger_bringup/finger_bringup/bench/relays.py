@@ -2,7 +2,7 @@
 
 Each subscribes and publishes exactly the topics, message types and QoS of the node it stands
 for, with the same start-up handshake (/loop_ready) and the same executor-free receive loop
-(finger_ros.stage_node.TakeLoop), and computes nothing. The impedance stand-in answers each
+(finger_ros.take_loop.TakeLoop), and computes nothing. The impedance stand-in answers each
 (/joint_states, /fingertip_wrench) pair with the four messages the impedance controller
 publishes (29 entries on ~/adaptive_state, as with the adaptive law), the IK stand-in each
 /fingertip_reference with a /joint_reference, the tendon stand-in each (/joint_reference,
@@ -24,8 +24,9 @@ from std_msgs.msg import String
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
 from finger_ros.stamps import stamp_to_ns
 from finger_ros.qos import COMMAND_QOS, LATCHED_QOS, STATE_QOS
-from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_TOPIC, StopSignals, TakeLoop,
-                                   TakeLoopGroup, tune_gc)
+from finger_ros.readiness import READY_TOPIC
+from finger_ros.take_loop import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, StopSignals, TakeLoop,
+                                  TakeLoopGroup, tune_gc)
 
 #: Names of the adaptive law's monitoring entries (the size of the real ~/adaptive_state).
 ADAPTIVE_ENTRIES = tuple(f'{k}_{a}' for k in ('fd', 'e', 'offset') for a in 'xyz') + ('contact', 'active') + \

@@ -21,8 +21,9 @@ from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
 from finger_core.lockstep import ACCEPT, LockstepQueue
 from finger_ros.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
 from finger_ros.stamps import stamp_to_ns
-from finger_ros.stage_node import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, READY_READER_QOS, READY_TOPIC, Histogram,
-                                   TakeLoop, TakeLoopGroup, tune_gc)
+from finger_ros.readiness import READY_READER_QOS, READY_TOPIC
+from finger_ros.stats import Histogram
+from finger_ros.take_loop import HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, TakeLoop, TakeLoopGroup, tune_gc
 
 from .relays import RING
 
