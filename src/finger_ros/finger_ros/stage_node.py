@@ -31,7 +31,9 @@ BACKLOG_SKIP = 10
 
 
 class StageNode(Node):
-    """Subclasses call ``add_input`` for each topic, then implement ``compute`` and ``hold``."""
+    """Subclasses call ``add_input`` for each topic, then implement ``compute`` (which hands
+    its result to :meth:`emit`) and ``publish_output``; :meth:`hold` re-publishes the last
+    result."""
 
     def __init__(self, name: str, **kwargs):
         super().__init__(name, **kwargs)
@@ -53,6 +55,7 @@ class StageNode(Node):
         self._side = []             # (subscription, callback) taken with the loop inputs
         self._pubs = []
         self._loop = None
+        self._last_output = None    # the last result given to emit(), re-published by hold()
         self._loop_group = TakeLoopGroup()
         self.readiness = ReadinessAnnouncer(self, self._pubs, self._subs)
 
@@ -208,6 +211,16 @@ class StageNode(Node):
     def compute(self, ns: int, inputs: dict[str, Any]) -> None:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def hold(self, ns: int) -> None:  # pragma: no cover - abstract
-        """Publish the last good output again, stamped ``ns``."""
+    def emit(self, ns: int, output) -> None:
+        """Publish ``compute``'s result ``output`` stamped ``ns`` and keep it for :meth:`hold`."""
+        self._last_output = output
+        self.publish_output(ns, output)
+
+    def hold(self, ns: int) -> None:
+        """Publish the last good output again, stamped ``ns`` (nothing before the first)."""
+        if self._last_output is not None:
+            self.publish_output(ns, self._last_output)
+
+    def publish_output(self, ns: int, output) -> None:  # pragma: no cover - abstract
+        """Publish one result of ``compute`` stamped ``ns``."""
         raise NotImplementedError

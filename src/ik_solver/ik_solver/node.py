@@ -47,7 +47,6 @@ class IkSolverNode(StageNode):
         self._pack = JointStateWriter(BASE_FRAME, JOINT_NAMES, (len(JOINT_NAMES), 0, 0)).pack
         self._raw_pub = raw_publish(self._pub)
         self._status = None
-        self._last = None
         self.clamped = 0
 
     def _on_params(self, new):
@@ -67,14 +66,9 @@ class IkSolverNode(StageNode):
             if res.status is not IKStatus.OK:
                 self.warn_throttled('clamped', f'target {inputs["/fingertip_reference"].tolist()} '
                                     f'{res.status.value}: nearest reachable, residual {res.residual:.2e} m')
-        self._last = res.theta
-        self._publish(ns, res.theta)
+        self.emit(ns, res.theta)
 
-    def hold(self, ns):
-        if self._last is not None:
-            self._publish(ns, self._last)
-
-    def _publish(self, ns, theta):
+    def publish_output(self, ns, theta):
         sec, nsec = divmod(ns, 1_000_000_000)
         self._raw_pub(self._pack(sec, nsec, theta.tolist()))
 

@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 from finger_core.coupling import theta4_from_theta3
-from finger_core.errors import ConfigError, InputError
+from finger_core.errors import InputError
 from finger_core.geometry import FingerGeometry
 from finger_core.kinematics import coupled_forward_kinematics, forward_kinematics
+from finger_core.testing import refused_key
 
 from ik_solver.solver import IKParams, IKResult, IKSolver, IKStatus
 
@@ -171,9 +172,7 @@ def test_bad_input_raises_never_nan():
                                      ({'max_iterations': 0}, 'max_iterations'),
                                      ({'initial_seed': (0.0, 0.0)}, 'initial_seed')])
 def test_params_validation_names_the_key(kw, key):
-    with pytest.raises(ConfigError) as info:
-        IKParams(**kw)
-    assert info.value.key == key
+    assert refused_key(IKParams, **kw) == key
 
 
 def test_custom_limits_are_respected():

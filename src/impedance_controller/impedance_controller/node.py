@@ -75,7 +75,6 @@ class ImpedanceControllerNode(StageNode):
             raw_publish(self._pub_xr), raw_publish(self._pub_xd), raw_publish(self._pub_thd),
             raw_publish(self._pub_state))
         self._state_layout = None
-        self._last = None
         self.get_logger().info(f'force law {self._params.value.controller!r}, '
                                f'Fd = {list(self._params.value.desired_force)} N')
 
@@ -107,14 +106,9 @@ class ImpedanceControllerNode(StageNode):
         theta_e, theta_e_dot = inputs['/joint_states']
         out = self.stage.step(ns // self._dt_ns, theta_e, theta_e_dot, inputs['/fingertip_wrench'],
                               self._hold)
-        self._last = out
-        self._publish(ns, out)
+        self.emit(ns, out)
 
-    def hold(self, ns):
-        if self._last is not None:
-            self._publish(ns, self._last)
-
-    def _publish(self, ns, out):
+    def publish_output(self, ns, out):
         sec, nsec = divmod(ns, 1_000_000_000)
         # Xr first: the IK solver waits for it; the monitoring topics follow
         point = self._point

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 from impedance_test_plant import FD, NORMAL, SURFACE, SpringPlant, run_spring
-from finger_core.errors import ConfigError
+from finger_core.testing import refused_key
 
 from impedance_controller.adaptive import AdaptiveImpedanceController, AdaptiveLaw, AdaptiveParams
 from impedance_controller.classical import ClassicalImpedanceController, ImpedanceParams
@@ -214,9 +214,7 @@ def test_bit_identical_and_reset(spring):
                                      ({'kp0': float('inf')}, 'kp0'), ({'Bd': 0.0}, 'Bd'),
                                      ({'rest_speed': -1.0}, 'rest_speed')])
 def test_params_validation_names_the_key(kw, key):
-    with pytest.raises(ConfigError) as info:
-        AdaptiveParams(**kw)
-    assert info.value.key == key
+    assert refused_key(AdaptiveParams, **kw) == key
 
 
 def test_defaults_are_the_papers_section_4_1_values():

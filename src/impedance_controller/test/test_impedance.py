@@ -4,7 +4,8 @@ import sys
 
 import numpy as np
 import pytest
-from finger_core.errors import ConfigError, InputError
+from finger_core.errors import InputError
+from finger_core.testing import refused_key
 from scipy import signal
 
 from impedance_controller.classical import ClassicalImpedanceController, ImpedanceParams
@@ -110,9 +111,7 @@ def test_force_sign_and_length_unit_are_pure_conventions():
                                      ({'length_unit': 'cm'}, 'length_unit'),
                                      ({'force_sign': 0}, 'force_sign')])
 def test_params_validation_names_the_key(kw, key):
-    with pytest.raises(ConfigError) as info:
-        ImpedanceParams(**kw)
-    assert info.value.key == key
+    assert refused_key(ImpedanceParams, **kw) == key
 
 
 def test_scalar_gains_are_expanded_to_three_axes():

@@ -1,7 +1,7 @@
 """The Jung et al. 2004 law (impedance_controller.jung) on a spring."""
 import numpy as np
 import pytest
-from finger_core.errors import ConfigError
+from finger_core.testing import refused_key
 from impedance_test_plant import FD, SURFACE, run_spring
 
 from impedance_controller.jung import JungAdaptiveImpedanceController, JungParams
@@ -46,6 +46,4 @@ def test_jung_allows_zero_target_stiffness_by_default():
     (JungParams, {'eta': -0.1}, 'eta'), (JungParams, {'gate': 'x'}, 'gate'),
 ])
 def test_jung_params_validation_names_the_key(cls, kw, key):
-    with pytest.raises(ConfigError) as info:
-        cls(**kw)
-    assert info.value.key == key
+    assert refused_key(cls, **kw) == key

@@ -1,7 +1,7 @@
 """The Seraji 1994 law (impedance_controller.seraji) on a spring."""
 import numpy as np
 import pytest
-from finger_core.errors import ConfigError
+from finger_core.testing import refused_key
 from impedance_test_plant import FD, NORMAL, SURFACE, run_spring
 
 from impedance_controller.seraji import SerajiAdaptiveAdmittanceController, SerajiParams
@@ -32,6 +32,4 @@ def test_seraji_derivative_filter_follows_a_ramp():
     (SerajiParams, {'kd0': float('nan')}, 'kd0'), (SerajiParams, {'length_unit': 'km'}, 'length_unit'),
 ])
 def test_seraji_params_validation_names_the_key(cls, kw, key):
-    with pytest.raises(ConfigError) as info:
-        cls(**kw)
-    assert info.value.key == key
+    assert refused_key(cls, **kw) == key

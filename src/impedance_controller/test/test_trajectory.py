@@ -2,10 +2,11 @@
 import numpy as np
 import pytest
 from finger_core.coupling import theta4_from_theta3
-from finger_core.errors import ConfigError, InputError
+from finger_core.errors import InputError
 from finger_core.kinematics import forward_kinematics, jacobian
 
 from finger_core.profile import min_jerk
+from finger_core.testing import refused_key
 from impedance_controller.trajectory import MinJerkTrajectory, TrajectoryParams
 
 
@@ -73,9 +74,7 @@ def test_sample_and_t_start():
     ({'theta0': (0.0, float('inf'), 0.0)}, 'theta0'), ({'theta0': 'zero'}, 'theta0'),
 ])
 def test_params_validation_names_the_key(kw, key):
-    with pytest.raises(ConfigError) as info:
-        TrajectoryParams(**kw)
-    assert info.value.key == key
+    assert refused_key(TrajectoryParams, **kw) == key
 
 
 def test_non_finite_time_is_refused():

@@ -41,7 +41,6 @@ class TendonControllerNode(StageNode):
         self_check()
         self._pack = JointStateWriter('', TENDON_NAMES, (len(TENDON_NAMES), 0, 0)).pack
         self._raw_pub = raw_publish(self._pub)
-        self._last = None
 
     def _on_params(self, new):
         """New limits/gains while running; the last command and the integral carry over."""
@@ -49,14 +48,9 @@ class TendonControllerNode(StageNode):
 
     def compute(self, ns, inputs):
         s = self.controller.step(inputs['/joint_reference'], inputs['/joint_states'], self.dt)
-        self._last = s
-        self._publish(ns, s)
+        self.emit(ns, s)
 
-    def hold(self, ns):
-        if self._last is not None:
-            self._publish(ns, self._last)
-
-    def _publish(self, ns, s):
+    def publish_output(self, ns, s):
         sec, nsec = divmod(ns, 1_000_000_000)
         self._raw_pub(self._pack(sec, nsec, s.tolist()))
 

@@ -4,6 +4,7 @@ import pytest
 from finger_core.coupling import theta4_from_theta3
 from finger_core.errors import ConfigError, InputError
 from finger_core.tendons import tendon_matrix
+from finger_core.testing import refused_key
 
 from tendon_controller.position_control import TendonControllerParams, TendonPositionController
 
@@ -118,9 +119,7 @@ def test_bad_input_raises_and_output_is_never_nan(which):
                                      ({'ki': -1.0}, 'ki'), ({'kp': float('nan')}, 'kp'),
                                      ({'integral_limit': 0.0}, 'integral_limit')])
 def test_params_validation_names_the_key(kw, key):
-    with pytest.raises(ConfigError) as info:
-        TendonControllerParams(**kw)
-    assert info.value.key == key
+    assert refused_key(TendonControllerParams, **kw) == key
 
 
 def test_default_limits_cover_the_paper_motion():
