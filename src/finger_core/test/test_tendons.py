@@ -54,14 +54,10 @@ def test_min_tensions_realise_torque():
 def test_importing_finger_core_does_not_import_scipy():
     """Every node process imports finger_core; ``import scipy.optimize`` alone is ~47 MB of RSS
     (issue 7's 150 MB budget), so only ``min_tensions_for_torque`` may import it, when called."""
-    import subprocess
-    import sys
-    code = ('import sys\n'
-            'import finger_core.config, finger_core.coupling, finger_core.errors, finger_core.geometry\n'
-            'import finger_core.kinematics, finger_core.tendons\n'
-            'assert "scipy" not in sys.modules, sorted(m for m in sys.modules if m.startswith("scipy"))\n'
-            'R = finger_core.tendons.tendon_matrix()\n'
-            'finger_core.tendons.min_tensions_for_torque(R, [0.0, 0.0, 0.0], 1.0)\n'
-            'assert "scipy.optimize" in sys.modules\n')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
-    assert out.returncode == 0, out.stderr
+    from finger_core.testing import ASSERT_NO_SCIPY, run_python
+    run_python('import finger_core.config, finger_core.coupling, finger_core.errors, finger_core.geometry\n'
+               'import finger_core.kinematics, finger_core.tendons\n'
+               + ASSERT_NO_SCIPY
+               + 'R = finger_core.tendons.tendon_matrix()\n'
+               'finger_core.tendons.min_tensions_for_torque(R, [0.0, 0.0, 0.0], 1.0)\n'
+               'assert "scipy.optimize" in sys.modules\n', timeout=60)

@@ -1,8 +1,6 @@
 """The MJCF model: conventions, Eq. 12 kinematics, Eq. 3 routing, Eq. 17 coupling fit (the
 stored fit re-derived by the LP; the start-up check without it), and every scene stepping
 10 s of random spool commands without a MuJoCo warning."""
-import subprocess
-import sys
 
 import mujoco
 import numpy as np
@@ -13,6 +11,7 @@ from finger_core.coupling import fit_polynomial, theta4_from_theta3
 from finger_core.errors import ConfigError
 from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES, CouplingParams, FingerGeometry
 from finger_core.kinematics import forward_kinematics
+from finger_core.testing import ASSERT_NO_SCIPY, run_python
 from finger_core.tendons import tendon_matrix
 from hand_sim_node.sim_config import SimConfig
 from finger_core.coupling_fit import (COUPLING_COEF_TOL, COUPLING_FIT_RANGE, COUPLING_FIT_SAMPLES,
@@ -128,13 +127,9 @@ def test_coupling_fit_certificate_without_lp():
 
 def test_simulator_start_imports_no_scipy():
     """Issue 7's memory budget: the simulator node checks the coupling without the LP."""
-    code = ('import sys\n'
-            'import hand_sim_node.node\n'
-            'from hand_sim_node.simulator import FingerSimulator\n'
-            'FingerSimulator()\n'
-            'assert "scipy" not in sys.modules, sorted(m for m in sys.modules if m.startswith("scipy"))\n')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
+    run_python('import hand_sim_node.node\n'
+               'from hand_sim_node.simulator import FingerSimulator\n'
+               'FingerSimulator()\n' + ASSERT_NO_SCIPY, timeout=120)
 
 
 def test_coupling_polynomial_is_the_eq17_fit(scene):
