@@ -11,7 +11,6 @@ parameters), PNG plots and ``snapshot.png`` (a render at first contact).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -21,6 +20,7 @@ import numpy as np
 from finger_core.errors import ConfigError, FingerError
 from finger_core.lockstep import LockstepQueue
 
+from .graph_spec import scenario_overrides, scenario_parser
 from .loop import CONTACT_FORCE, ControlStack, make_simulator
 from .run_dir import write_run
 from .scenario import Scenario, load_scenario
@@ -100,21 +100,16 @@ def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | Non
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog='embedded', description=__doc__.split('\n\n')[0])
-    ap.add_argument('scenario', help='scenario name (config/scenarios/<name>.yaml) or path')
+    ap = scenario_parser('embedded', __doc__)
     ap.add_argument('--out', default=None, help='run directory (default runs/embedded/<scenario>)')
     ap.add_argument('--controller', default=None, help='force law (adaptive, classical, jung, seraji)')
     ap.add_argument('--delay', type=int, default=None, help='lockstep delay D (>= 1)')
     ap.add_argument('--duration', type=float, default=None)
     ap.add_argument('--no-plots', action='store_true')
     ns = ap.parse_args(argv)
-    overrides: dict = {}
+    overrides = scenario_overrides(delay=ns.delay, duration=ns.duration)
     if ns.controller:
         overrides['impedance_controller'] = {'controller': ns.controller}
-    if ns.delay is not None:
-        overrides['lockstep_delay'] = ns.delay
-    if ns.duration is not None:
-        overrides['duration'] = ns.duration
     try:
         scenario = load_scenario(ns.scenario, overrides)
     except ConfigError as exc:

@@ -24,7 +24,6 @@ directory: ``<node>.log``, then ``<node>.1.log``, ``<node>.2.log``, ...
 """
 from __future__ import annotations
 
-import argparse
 import contextlib
 import os
 import signal
@@ -37,7 +36,7 @@ from dataclasses import dataclass, field
 from finger_core.errors import ConfigError
 
 from .domain import LOOP_TOPICS, PROBE_PREFIX, PublisherLedger, choose_domain, describe, other_graph
-from .graph_spec import (GRAPH, RECORDER, RECORDER_DISK_FULL_STATUS, NodeSpec, scenario_overrides,
+from .graph_spec import (GRAPH, RECORDER, RECORDER_DISK_FULL_STATUS, NodeSpec, scenario_overrides, scenario_parser,
                          startup_parameters)
 from .scenario import Scenario, load_scenario
 
@@ -414,8 +413,7 @@ def run_graph(scenario: Scenario, run_dir: str, record: str | None = None, log=p
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog='graph', description=__doc__.split('\n\n')[0])
-    ap.add_argument('scenario', help='scenario name (config/scenarios/<name>.yaml) or path')
+    ap = scenario_parser('graph', __doc__)
     ap.add_argument('--run-dir', default=None, help='where logs and parameter files go')
     ap.add_argument('--record', default=None, help='record a rosbag2 MCAP bag into this directory')
     ap.add_argument('--mode', choices=('lockstep', 'realtime'), default=None)

@@ -3,6 +3,7 @@ and which section of a scenario file configures each. The graph runner and
 ``launch/finger_graph.launch.py`` (for full ROS 2 installs) are both built from this list."""
 from __future__ import annotations
 
+import argparse
 import os
 from dataclasses import dataclass
 
@@ -57,6 +58,15 @@ def scenario_overrides(mode: str | None = None, delay: int | None = None, durati
     if real_time_factor is not None:
         out.setdefault('hand_sim_node', {})['real_time_factor'] = float(real_time_factor)
     return out
+
+
+def scenario_parser(prog: str, doc: str) -> argparse.ArgumentParser:
+    """Command line of a tool that runs one scenario (``graph``, ``embedded``): its first
+    positional argument, the scenario; ``doc``: the tool's module docstring (its first
+    paragraph is the description)."""
+    ap = argparse.ArgumentParser(prog=prog, description=doc.split('\n\n')[0])
+    ap.add_argument('scenario', help='scenario name (config/scenarios/<name>.yaml) or path')
+    return ap
 
 
 def project_root() -> str:
