@@ -11,7 +11,6 @@ from contextlib import contextmanager
 from ament_index_python.packages import get_package_prefix
 
 # one copy of the locked test domains: the pytest plugin's (other projects use it too)
-from finger_bringup.testing import ros_env, unique_domain_id  # noqa: F401
 
 
 def executable(package: str, exe: str) -> str:

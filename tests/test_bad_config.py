@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from rosgraph import ros_env, unique_domain_id
+from finger_bringup.testing import ros_env, unique_domain_id
 
 CASES = [
     # (scenario text, key expected in the message)

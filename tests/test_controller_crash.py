@@ -32,7 +32,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 
 from hand_sim_node.watchdog import WatchdogParams
-from rosgraph import Probe, bag_messages, ros_env, unique_domain_id
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import Probe, bag_messages
 
 pytestmark = pytest.mark.integration
 

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from rosgraph import GraphProcess, Probe, bag_messages, ros_env, unique_domain_id
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import GraphProcess, Probe, bag_messages
 
 pytestmark = pytest.mark.integration
 

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from rosgraph import ros_env, unique_domain_id
+from finger_bringup.testing import ros_env, unique_domain_id
 
 pytestmark = pytest.mark.integration
 

@@ -6,7 +6,6 @@
 * killing any node makes the graph runner name it and exit non-zero.
 """
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -14,7 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-from rosgraph import GraphProcess, bag_messages, ros_env, unique_domain_id
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import GraphProcess, bag_messages
 
 pytestmark = pytest.mark.integration
 

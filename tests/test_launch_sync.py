@@ -96,7 +96,7 @@ def test_launch_nodes_match_the_graph_runner(monkeypatch, tmp_path):
 def test_foxglove_layout_plots_topics_the_graph_records():
     import json
     import re
-    from finger_bringup.recorder import GRAPH_TOPICS
+    from finger_bringup.recorder_topics import GRAPH_TOPICS
     path = os.path.join(os.path.dirname(LAUNCH), '..', '..', '..', 'docs', 'foxglove', 'finger_layout.json')
     layout = json.load(open(path))
     panels = set(layout['configById'])

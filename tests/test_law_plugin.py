@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 import yaml
 
-from rosgraph import ros_env, unique_domain_id
+from finger_bringup.testing import ros_env, unique_domain_id
 
 pytestmark = pytest.mark.integration
 

@@ -7,7 +7,8 @@ import time
 import pytest
 from geometry_msgs.msg import WrenchStamped
 
-from rosgraph import Probe, ros_env, unique_domain_id, wait_for
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import Probe, wait_for
 
 pytestmark = pytest.mark.integration
 

@@ -17,7 +17,8 @@ import sys
 
 import pytest
 
-from rosgraph import unique_domain_id, wait_for
+from finger_bringup.testing import unique_domain_id
+from rosgraph import wait_for
 
 pytestmark = [pytest.mark.integration,
               pytest.mark.skipif(os.geteuid() != 0 or shutil.which('ip') is None,

@@ -12,8 +12,8 @@ from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
 
 from finger_core.geometry import JOINT_NAMES, TENDON_NAMES
-from rosgraph import (Probe, config_file, node_argv, ros_env, start_process, stop_process,
-                      unique_domain_id, wait_for)
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import Probe, config_file, node_argv, start_process, stop_process, wait_for
 
 pytestmark = pytest.mark.integration
 

@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-from rosgraph import bag_messages, ros_env, unique_domain_id
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import bag_messages
 
 pytestmark = pytest.mark.integration
 

@@ -13,7 +13,8 @@ import pytest
 from rosgraph_msgs.msg import Clock
 
 from finger_core.errors import ConfigError
-from rosgraph import Probe, ros_env, run_graph, unique_domain_id
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import Probe, run_graph
 
 
 def test_real_time_factor_is_validated_before_anything_starts():

@@ -1,7 +1,7 @@
 """Recorder acceptance (issue 6, recording half), with the real ``recorder`` executable.
 
 Publisher processes (this file run as a script, ``--publish``; split like the graph's
-publishing nodes) publish every topic of the graph (finger_bringup.recorder.GRAPH_TOPICS) at
+publishing nodes) publish every topic of the graph (finger_bringup.recorder_topics.GRAPH_TOPICS) at
 1 kHz with header stamps k·1 ms and values that are a known function of (topic, k), and
 report what they sent. The tests check that
 
@@ -35,7 +35,7 @@ from pathlib import Path
 
 import pytest
 
-from finger_bringup.recorder import GRAPH_TOPICS
+from finger_bringup.recorder_topics import GRAPH_TOPICS
 
 pytestmark = pytest.mark.integration
 
@@ -252,13 +252,6 @@ class Proc:
             os.killpg(self.p.pid, signal.SIGKILL)
             self.p.wait(10)
             raise AssertionError(f'process did not exit within {timeout} s: {self.tail()}')
-
-
-@pytest.fixture
-def graph_env():
-    from rosgraph import ros_env, unique_domain_id
-    domain = unique_domain_id()
-    return domain, ros_env(domain)
 
 
 def start_recorder(env, bag: Path, log: Path, *params: str) -> Proc:

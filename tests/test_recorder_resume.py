@@ -25,14 +25,21 @@ from pathlib import Path
 import pytest
 import yaml
 
-from finger_bringup.recorder import GRAPH_TOPICS
-from test_recorder_integration import graph_env  # noqa: F401 - the fixture
+from finger_bringup.recorder_topics import GRAPH_TOPICS
 
 sys.path.insert(0, str(Path(__file__).parents[1] / 'src' / 'finger_bringup' / 'test'))
-from test_bag_files import tmpfs  # noqa: E402,F401 - the fixture: a 2 MiB tmpfs (needs root)
+from test_bag_files import small_tmpfs  # noqa: E402
 from test_recorder_integration import (STEP_NS, Publishers, StatusWatcher, check_values,
                                        publisher_groups, read_rosbags, start_recorder,
                                        stop_recorder)
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    """A 2 MiB tmpfs (skipped where this process may not mount one)."""
+    with small_tmpfs(tmp_path) as mount:
+        yield mount
+
 
 pytestmark = pytest.mark.integration
 

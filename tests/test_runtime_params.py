@@ -8,8 +8,8 @@ keeping the old value.
 """
 from __future__ import annotations
 
-from rosgraph import (Probe, node_argv, ros_env, start_process, stop_process, unique_domain_id,
-                      wait_for)
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import Probe, node_argv, start_process, stop_process, wait_for
 
 NODE = '/impedance_controller'
 

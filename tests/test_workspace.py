@@ -7,7 +7,8 @@ import textwrap
 
 import pytest
 
-from rosgraph import executable, ros_context, ros_env, start_process, stop_process, unique_domain_id, wait_for
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import executable, ros_context, start_process, stop_process, wait_for
 
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGES = ['finger_bringup', 'finger_core', 'finger_ros', 'hand_sim_node', 'ik_solver',

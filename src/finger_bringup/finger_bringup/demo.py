@@ -30,7 +30,6 @@ def main(argv=None) -> int:
     from .bag_series import timeseries_from_bag
     from .embedded import run_embedded
     from .graph import run_graph
-    from .metrics import compute_metrics
     from .report import run_report
     from .run_dir import write_run
     from .scenario import list_scenarios, load_scenario

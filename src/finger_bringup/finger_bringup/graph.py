@@ -166,7 +166,7 @@ class GraphRunner:
         self._ctx = Context()
         rclpy.init(context=self._ctx, domain_id=self.domain)
         self._probe = rclpy.create_node(f'{PROBE_PREFIX}{os.getpid()}', context=self._ctx)
-        from .recorder import GRAPH_TOPICS
+        from .recorder_topics import GRAPH_TOPICS
         self.ledger = PublisherLedger(self._probe, GRAPH_TOPICS)
         return self._probe
 

@@ -54,8 +54,7 @@ from rclpy.signals import SignalHandlerOptions
 from finger_bringup.bag import (DEFAULT_CHUNK_SIZE, BagError, BagFullError, BagWriter,
                                 resume_writer, type_description_hash_or_empty)
 from finger_bringup.bag.writer import RESERVE_BYTES
-from finger_bringup.recorder_topics import (GRAPH_TOPICS, message_class,  # noqa: F401
-                                            offered_qos, parse_topic_specs, topic_specs)
+from finger_bringup.recorder_topics import message_class, offered_qos, parse_topic_specs, topic_specs
 from finger_core.errors import ConfigError
 from finger_ros.take_loop import StopSignals, TakeLoop, TakeLoopGroup, spin_take_loop
 
@@ -89,7 +88,7 @@ class Recorder(Node):
             read_only=True))
         self.declare_parameter('topics', topic_specs(), ParameterDescriptor(
             description='Topics to record, each "/name:pkg/msg/Type". Default: every topic '
-                        'of the finger graph (finger_bringup.recorder.GRAPH_TOPICS).',
+                        'of the finger graph (finger_bringup.recorder_topics.GRAPH_TOPICS).',
             read_only=True))
         self.declare_parameter('chunk_size', DEFAULT_CHUNK_SIZE, ParameterDescriptor(
             description='Uncompressed MCAP chunk size in bytes; a chunk is compressed (zstd) '

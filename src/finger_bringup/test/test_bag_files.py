@@ -5,6 +5,7 @@ The full-disk tests run on a real 2 MiB tmpfs when this process may mount one (r
 always with ENOSPC injected at the file layer (os.write of the MCAP file)."""
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
@@ -220,9 +221,10 @@ def test_enospc_injected_at_the_file_layer_closes_at_the_last_chunk(tmp_path, ty
     check_closed_at_last_chunk(bag, exc, typestore)
 
 
-@pytest.fixture
-def tmpfs(tmp_path):
-    """A 2 MiB tmpfs (skipped where this process may not mount one)."""
+@contextlib.contextmanager
+def small_tmpfs(tmp_path):
+    """A 2 MiB tmpfs mounted below ``tmp_path`` (the test is skipped where this process may
+    not mount one); unmounted on exit."""
     mount = tmp_path / f'tmpfs_{uuid.uuid4().hex[:6]}'
     mount.mkdir()
     if os.geteuid() != 0 or shutil.which('mount') is None or subprocess.run(
@@ -233,6 +235,13 @@ def tmpfs(tmp_path):
         yield mount
     finally:
         subprocess.run(['umount', '-l', str(mount)], check=False)
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    """A 2 MiB tmpfs (skipped where this process may not mount one)."""
+    with small_tmpfs(tmp_path) as mount:
+        yield mount
 
 
 def test_enospc_on_a_full_tmpfs_closes_at_the_last_chunk(tmpfs, typestore):

@@ -96,7 +96,7 @@ def render_soak(soak: dict, machine: dict, command: str) -> str:
           f'{fmt(lt.get("max_ms"), 2)} |',
           f'| command watchdog trips (20 ms of sim time without a command) | {g.get("watchdog_trips")} |',
           f'| superseded commands | {s.get("superseded_commands")} |',
-          f'| CPU % (of one core) per process | ' + ', '.join(f'{n} {v}' for n, v in (c.get('process_cpu_pct') or {}).items())
+          '| CPU % (of one core) per process | ' + ', '.join(f'{n} {v}' for n, v in (c.get('process_cpu_pct') or {}).items())
           + f'; other processes {fmt(c.get("others_pct"))} |',
           f'| memory: no node grows > {SOAK_GROWTH_PCT:.0f} % | {"**yes**" if sm["memory_ok"] else "**no**"} '
           f'(largest node growth {fmt(sm["max_node_growth_pct"], 2)} %) |',
