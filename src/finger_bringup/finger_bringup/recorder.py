@@ -291,7 +291,7 @@ class Recorder(Node):
             latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
             if not best_effort and not latched:
                 continue
-            self._loop.take_all()  # what the old subscription holds
+            self._take_unsampled(self._loop)  # what the old subscription holds
             if self._channels[slot] is not None:  # data already flows: keep what works
                 continue
             qos = QoSProfile(
@@ -311,11 +311,19 @@ class Recorder(Node):
                 f'{"transient-local" if latched else "volatile"}; subscription adapted'
                 + (' (messages may be lost)' if best_effort else ''))
 
+    def _take_unsampled(self, loop: TakeLoop) -> int:
+        """``loop.take_all()`` outside a wake-up: no queueing-delay sample."""
+        sample, self._sample_delay = self._sample_delay, False
+        try:
+            return loop.take_all()
+        finally:
+            self._sample_delay = sample
+
     def _drain(self) -> int:
         """Take what is still queued on every subscription (at shutdown)."""
         loop = self._new_loop()
         try:
-            return loop.take_all()
+            return self._take_unsampled(loop)
         finally:
             loop.destroy()
 
