@@ -16,7 +16,6 @@ import json
 import time
 
 from geometry_msgs.msg import PointStamped, WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -25,8 +24,8 @@ from finger_core.geometry import BASE_FRAME, JOINT_NAMES, TENDON_NAMES
 from finger_ros.stamps import stamp_to_ns
 from finger_ros.qos import COMMAND_QOS, LATCHED_QOS, STATE_QOS
 from finger_ros.readiness import READY_TOPIC
-from finger_ros.take_loop import (HOUSEKEEPING_PERIOD, LOOP_WAIT_NS, StopSignals, TakeLoop,
-                                  TakeLoopGroup, tune_gc)
+from finger_ros.stage_node import BACKLOG_SKIP
+from finger_ros.take_loop import StopSignals, TakeLoop, TakeLoopGroup, spin_take_loop, tune_gc
 
 #: Names of the adaptive law's monitoring entries (the size of the real ~/adaptive_state).
 ADAPTIVE_ENTRIES = tuple(f'{k}_{a}' for k in ('fd', 'e', 'offset') for a in 'xyz') + ('contact', 'active') + \
@@ -89,31 +88,22 @@ class _Relay(Node):
             self._ready_pub.publish(String(data=self.get_name()))
             self._ready_timer.cancel()
 
+    def _answer_completed(self, _taken: int) -> None:
+        """Answer the stamps completed by the last take, in order."""
+        done, self._complete = self._complete, []
+        if len(done) > BACKLOG_SKIP:  # a realtime node behind: the newest only, as StageNode
+            self.skipped += len(done) - 1
+            done = done[-1:]
+        for ns in done:
+            self.answer(ns)
+            self.processed += 1
+
     def spin(self):
-        executor = SingleThreadedExecutor(context=self.context)
-        executor.add_node(self)
         loop = TakeLoop(self, [(s, s._relay_handler) for s in self._inputs],
                         wake=[s for s in self._inputs if s._relay_wake])
         tune_gc()
-        last = 0.0
         with StopSignals() as stop:
-            try:
-                while not stop.requested and self.context.ok():
-                    loop.wait(LOOP_WAIT_NS)
-                    got = loop.take_all()
-                    done, self._complete = self._complete, []
-                    if len(done) > 10:  # StageNode.BACKLOG_SKIP: a realtime node behind
-                        self.skipped += len(done) - 1
-                        done = done[-1:]
-                    for ns in done:
-                        self.answer(ns)
-                        self.processed += 1
-                    now = time.monotonic()
-                    if now - last >= (HOUSEKEEPING_PERIOD if got else 0.05):
-                        last = now
-                        executor.spin_once(timeout_sec=0)
-            finally:
-                loop.destroy()
+            spin_take_loop(self, loop, stop, after_take=self._answer_completed)
             print(json.dumps({'relay': self.get_name(), 'processed': self.processed,
                               'skipped': self.skipped,
                               'cpu_s': round(time.process_time(), 3)}), flush=True)
