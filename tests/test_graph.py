@@ -13,7 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-from rosgraph import GraphProcess, bag_messages, ros_env, unique_domain_id
+from finger_bringup.testing import ros_env, unique_domain_id
+from rosgraph import GraphProcess, bag_messages
 
 pytestmark = pytest.mark.integration
 

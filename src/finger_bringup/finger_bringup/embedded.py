@@ -11,17 +11,16 @@ parameters), PNG plots and ``snapshot.png`` (a render at first contact).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
 import sys
-from collections import deque
-
 import numpy as np
 
 from finger_core.errors import ConfigError, FingerError
+from finger_core.lockstep import LockstepQueue
 
+from .graph_spec import scenario_overrides, scenario_parser
 from .loop import CONTACT_FORCE, ControlStack, make_simulator
 from .run_dir import write_run
 from .scenario import Scenario, load_scenario
@@ -64,11 +63,9 @@ def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | Non
     sim = make_simulator(scenario)
     stack = ControlStack(scenario)
     n = scenario.steps
-    delay = scenario.lockstep_delay
     ts = TimeSeries(n + 1)
     rows: list = []
-    hold = np.asarray(sim.initial_spool_command(), dtype=float)
-    queue: deque = deque()
+    queue = LockstepQueue(scenario.lockstep_delay, sim.initial_spool_command())
     bar = None
     if progress:
         from tqdm import tqdm
@@ -88,8 +85,8 @@ def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | Non
                 rendered = True
             if k == n:
                 break
-            queue.append(out.cmd)
-            set_cmd(hold if k - delay + 1 < 0 else queue.popleft())
+            queue.put(k, out.cmd)
+            set_cmd(queue.pop(k))  # command k - D + 1, or the hold
             sim_step()
             if bar is not None:
                 bar.update(1)
@@ -103,21 +100,16 @@ def run_embedded(scenario: Scenario, progress: bool = False, snapshot: str | Non
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog='embedded', description=__doc__.split('\n\n')[0])
-    ap.add_argument('scenario', help='scenario name (config/scenarios/<name>.yaml) or path')
+    ap = scenario_parser('embedded', __doc__)
     ap.add_argument('--out', default=None, help='run directory (default runs/embedded/<scenario>)')
     ap.add_argument('--controller', default=None, help='force law (adaptive, classical, jung, seraji)')
     ap.add_argument('--delay', type=int, default=None, help='lockstep delay D (>= 1)')
     ap.add_argument('--duration', type=float, default=None)
     ap.add_argument('--no-plots', action='store_true')
     ns = ap.parse_args(argv)
-    overrides: dict = {}
+    overrides = scenario_overrides(delay=ns.delay, duration=ns.duration)
     if ns.controller:
         overrides['impedance_controller'] = {'controller': ns.controller}
-    if ns.delay is not None:
-        overrides['lockstep_delay'] = ns.delay
-    if ns.duration is not None:
-        overrides['duration'] = ns.duration
     try:
         scenario = load_scenario(ns.scenario, overrides)
     except ConfigError as exc:

@@ -24,7 +24,6 @@ directory: ``<node>.log``, then ``<node>.1.log``, ``<node>.2.log``, ...
 """
 from __future__ import annotations
 
-import argparse
 import contextlib
 import os
 import signal
@@ -36,7 +35,7 @@ import time
 from finger_core.errors import ConfigError
 
 from .domain import LOOP_TOPICS, PROBE_PREFIX, PublisherLedger, choose_domain, describe, other_graph
-from .graph_spec import (GRAPH, RECORDER, RECORDER_DISK_FULL_STATUS, NodeSpec, scenario_overrides,
+from .graph_spec import (GRAPH, RECORDER, RECORDER_DISK_FULL_STATUS, NodeSpec, scenario_overrides, scenario_parser,
                          startup_parameters)
 from .processes import (GraphError, Proc, _die_with_parent, _is_startup_config_error,  # noqa: F401
                         executable_path)  # (Proc, GraphError, executable_path: used by the bench and tests)
@@ -119,7 +118,7 @@ class GraphRunner:
         self._ctx = Context()
         rclpy.init(context=self._ctx, domain_id=self.domain)
         self._probe = rclpy.create_node(f'{PROBE_PREFIX}{os.getpid()}', context=self._ctx)
-        from .recorder import GRAPH_TOPICS
+        from .recorder_topics import GRAPH_TOPICS
         self.ledger = PublisherLedger(self._probe, GRAPH_TOPICS)
         return self._probe
 
@@ -402,8 +401,7 @@ def run_graph(scenario: Scenario, run_dir: str, record: str | None = None, log=p
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog='graph', description=__doc__.split('\n\n')[0])
-    ap.add_argument('scenario', help='scenario name (config/scenarios/<name>.yaml) or path')
+    ap = scenario_parser('graph', __doc__)
     ap.add_argument('--run-dir', default=None, help='where logs and parameter files go')
     ap.add_argument('--record', default=None, help='record a rosbag2 MCAP bag into this directory')
     ap.add_argument('--mode', choices=('lockstep', 'realtime'), default=None)
