@@ -55,12 +55,13 @@ def test_a_huge_desired_wrench_is_refused_and_the_last_good_fd_kept(tmp_path):
             k = 0
             while step(k) != [-2.0, 5.0, 0.0]:         # the good Fd arrives (housekeeping turn)
                 k += 1
-                assert k < 200, 'the good /desired_wrench never took effect'
+                assert k < 5000, 'the good /desired_wrench never took effect'
             huge = _stamp(WrenchStamped(), 0)
             huge.wrench.force.x = 1e6
             desired.publish(huge)
-            # the node takes /desired_wrench between steps: step on until its refusal is logged
-            for _ in range(200):
+            # the node takes /desired_wrench between steps (a housekeeping turn, every 0.1 s of
+            # wall time, later on a loaded machine): step on until its refusal is logged
+            for _ in range(5000):
                 k += 1
                 assert step(k) == [-2.0, 5.0, 0.0]
                 if 'refused' in log.read_text():
