@@ -47,6 +47,32 @@ def try_lock(domain: int):
     return fh
 
 
+def hold_graph_lock(domain: int):
+    """The runner's own lock of ``domain`` on this machine: an exclusive non-blocking flock on
+    ``LOCK_DIR/<domain>.graph.lock`` holding the runner's pid. Returns ``(open file, None)``,
+    or ``(None, pid)`` if another graph runner on this machine holds it (pid as it wrote it,
+    or None if unreadable). Independent of the reservation locks (``<domain>.lock``) that tests
+    and ``--domain auto`` take, so a test's reserved domain still takes one runner.
+
+    Unlike the look at the ROS graph, this does not depend on discovery being quick: two
+    runners on one domain of one machine are refused however loaded the machine is."""
+    os.makedirs(LOCK_DIR, exist_ok=True)
+    path = os.path.join(LOCK_DIR, f'{domain}.graph.lock')
+    fh = open(path, 'a+')
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.seek(0)
+        text = fh.read().strip()
+        fh.close()
+        return None, int(text) if text.isdigit() else None
+    fh.seek(0)
+    fh.truncate()
+    fh.write(str(os.getpid()))
+    fh.flush()
+    return fh, None
+
+
 def release(domain: int) -> None:
     fh = _held.pop(domain, None)
     if fh is not None:
@@ -130,9 +156,9 @@ def domain_is_free(domain: int, env: dict | None = None, timeout: float = 2.0) -
         rclpy.try_shutdown(context=ctx)
 
 
-def describe(domain: int, nodes: list[str], pubs: dict[str, list[str]]) -> str:
+def describe(domain: int, nodes: list[str], pubs: dict[str, list[str]], runner_pid=None) -> str:
     """The refusal: which domain, which nodes, which publishers, and what to do."""
-    parts = []
+    parts = [f'graph runner pid {runner_pid} on this machine'] if runner_pid else []
     if nodes:
         parts.append('nodes ' + ', '.join(nodes))
     if pubs:

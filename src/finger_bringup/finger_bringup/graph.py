@@ -34,7 +34,8 @@ import time
 
 from finger_core.errors import ConfigError
 
-from .domain import LOOP_TOPICS, PROBE_PREFIX, PublisherLedger, choose_domain, describe, other_graph
+from .domain import (LOOP_TOPICS, PROBE_PREFIX, PublisherLedger, choose_domain, describe,
+                     hold_graph_lock, other_graph)
 from .graph_spec import (GRAPH, RECORDER, RECORDER_DISK_FULL_STATUS, NodeSpec, scenario_overrides, scenario_parser,
                          startup_parameters)
 from .processes import (GraphError, Proc, _die_with_parent, _is_startup_config_error,  # noqa: F401
@@ -75,6 +76,7 @@ class GraphRunner:
         self._stopping = False
         self._hurry = False
         self._probe = None
+        self._graph_lock = None     # this runner's lock of its domain (domain.hold_graph_lock)
         self._ctx = None
         #: which nodes published on the graph's topics (publishers.json in the run dir)
         self.ledger: PublisherLedger | None = None
@@ -141,10 +143,22 @@ class GraphRunner:
         # with --nodes the rest of the graph is expected elsewhere on the domain: only nodes
         # with the names this runner starts are another graph
         topics = LOOP_TOPICS if names is None else ()
-        nodes, pubs = other_graph(self._open_probe(), self.discovery_timeout,
-                                  names=names, topics=topics)
-        if nodes or pubs:
-            raise GraphError(describe(self.domain, nodes, pubs), code=2)
+        holder = None
+        if names is None:   # the whole graph: one per domain on this machine, by a lock
+            self._graph_lock, holder = hold_graph_lock(self.domain)
+            if self._graph_lock is None:
+                holder = holder or 'unknown'
+        # another runner holds the domain: its nodes are there, give discovery time to name them
+        timeout = self.discovery_timeout if holder is None else max(self.discovery_timeout, 15.0)
+        nodes, pubs = other_graph(self._open_probe(), timeout, names=names, topics=topics)
+        if nodes or pubs or holder is not None:
+            self._release_graph_lock()
+            raise GraphError(describe(self.domain, nodes, pubs, holder), code=2)
+
+    def _release_graph_lock(self):
+        if self._graph_lock is not None:
+            self._graph_lock.close()
+            self._graph_lock = None
 
     def start(self):
         os.makedirs(self.run_dir, exist_ok=True)
@@ -357,6 +371,7 @@ class GraphRunner:
                         p.popen.wait(3.0)
         finally:
             self._close_probe()
+            self._release_graph_lock()
         return {p.spec.name: p.popen.returncode for p in self.procs}
 
 

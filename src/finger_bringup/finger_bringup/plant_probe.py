@@ -64,7 +64,7 @@ def free_modes(plant: str) -> list[tuple[float, float]]:
     sim.set_joint_state(q)
     full = np.zeros((sim.model.nv, sim.model.nv))
     mujoco.mj_fullM(sim.model, sim.data, full)
-    v = np.asarray(sim._vadr)   # the finger's four dofs
+    v = np.asarray(sim.index.vadr)   # the finger's four dofs
     t = np.zeros((4, 3))
     t[:3, :3] = np.eye(3)
     t[3, 2] = dtheta4_dtheta3(float(q[2]))
