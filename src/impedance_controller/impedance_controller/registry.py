@@ -28,6 +28,7 @@ from typing import Mapping
 from finger_core.errors import ConfigError
 
 from .adaptive import AdaptiveImpedanceController
+from .adaptive_rls import AdaptiveRlsController
 from .base import ForceController, LawParams
 from .classical import ClassicalImpedanceController
 from .jung import JungAdaptiveImpedanceController
@@ -38,6 +39,7 @@ ENTRY_POINT_GROUP = 'tendon_finger.force_laws'
 #: the laws of this package, in the report's order
 BUILTIN_LAWS = MappingProxyType({
     'adaptive': AdaptiveImpedanceController,          # the paper, Eqs. 7-11
+    'adaptive_rls': AdaptiveRlsController,            # gains normalised by an RLS loop-stiffness estimate
     'classical': ClassicalImpedanceController,        # Eq. 8, ΔX = 0
     'jung': JungAdaptiveImpedanceController,          # Jung, Hsia & Bonitz 2004
     'seraji': SerajiAdaptiveAdmittanceController,     # Seraji 1994
