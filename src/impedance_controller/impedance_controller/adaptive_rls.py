@@ -9,10 +9,11 @@ recursive least squares with forgetting λ on the increments over ``window`` per
 
     φ = r_{k-τ} - r_{k-τ-m},  y = f_k - f_{k-m}        (τ = ``lag`` periods, m = ``window``)
     if |φ| >= phi_min and y φ > 0:   K = P φ / (λ + φ² P);  k̂ ← clamp(k̂ + K (y - φ k̂), k_min, k_max)
-                                      P ← min((1 - K φ) P / λ, p_max)
+                                                   P ← min((1 - K φ) P / λ, p_max)
 
-k̂ in N/u. The regression runs only while the gate is *in contact* (hysteresis on |Fe|);
-out of contact k̂ ← k0, P ← p0 and the buffers are cleared. The dead zone phi_min stops
+and k̂ falls at most by the factor exp(-dt/fall_time) per period (the gains, ∝ 1/k̂, rise at
+most by e per ``fall_time``; rising k̂, i.e. falling gains, is not limited). k̂ in N/u. The regression runs only while the gate is *in contact* (hysteresis on |Fe|);
+out of contact (for ``reset_after`` s) k̂ ← k0, P ← p0 and the buffers are cleared. The dead zone phi_min stops
 the covariance winding up at rest (no excitation); the sign gate y φ > 0 (a spring pushed
 further pushes back harder) drops the samples where the surface moved, not the reference
 (a surface step raises f while the law retracts r: y φ < 0, which would drag k̂ down).
@@ -50,7 +51,7 @@ class AdaptiveRlsParams(AdaptiveParams):
     Defaults: the one gain set of docs/adaptive_rls.md.
     """
 
-    alpha1: float = param(150.0, 'α1 (u/(N s)) at k_ref, Eq. 11', **NONNEGATIVE)
+    alpha1: float = param(80.0, 'α1 (u/(N s)) at k_ref, Eq. 11', **NONNEGATIVE)
     beta1: float = param(0.005, 'β1 (u/(N^2 s)) at k_ref, Eq. 11', **NONNEGATIVE)
     lambda1: float = param(0.02, 'λ1 (1/(N u)) at k_ref, Eq. 11', **NONNEGATIVE)
     omega_v: float = param(0.0025, 'ωv (N s/u) of q = ωp e - ωv dx/dt', **NONNEGATIVE)
@@ -71,6 +72,12 @@ class AdaptiveRlsParams(AdaptiveParams):
     p0: float = param(1000.0, 'initial RLS covariance ((N/u)^2 per u^-2)', positive=True,
                       range=(0.0, None))
     p_max: float = param(1e6, 'bound of the RLS covariance', positive=True, range=(0.0, None))
+    reset_after: float = param(0.0, 'time (s) out of contact after which the estimate is '
+                               'reset (0: at once; longer rides through contact chatter)',
+                               **NONNEGATIVE)
+    fall_time: float = param(0.0, 'time constant (s) of the fastest fall of the estimate '
+                             '(the gains rise at most by e per fall_time; 0: no limit)',
+                             **NONNEGATIVE)
 
     def __post_init__(self):
         super().__post_init__()
@@ -97,10 +104,11 @@ class StiffnessRls:
         self.k = float(p.k0)
         self.P = float(p.p0)
         self.n_updates = 0
+        self._dt = self._fall = None
         self._f = deque(maxlen=p.window + 1)
         self._r = deque(maxlen=p.window + p.lag + 1)
 
-    def update(self, f: float, r: float) -> float:
+    def update(self, f: float, r: float, dt: float = 1e-3) -> float:
         p = self.p
         self._f.append(f)
         self._r.append(r)
@@ -112,7 +120,12 @@ class StiffnessRls:
             return self.k
         P, lam = self.P, p.forgetting
         gain = P * phi / (lam + phi * phi * P)
-        self.k = min(max(self.k + gain * (y - phi * self.k), p.k_min), p.k_max)
+        k = self.k + gain * (y - phi * self.k)
+        if p.fall_time > 0.0:
+            if dt != self._dt:
+                self._dt, self._fall = dt, math.exp(-dt / p.fall_time)
+            k = max(k, self.k * self._fall)
+        self.k = min(max(k, p.k_min), p.k_max)
         self.P = min((1.0 - gain * phi) * P / lam, p.p_max)
         self.n_updates += 1
         return self.k
@@ -169,8 +182,9 @@ class AdaptiveRlsController(ForceController):
         self.rls.reset()
         self._gains.scale(self.rls.k / self.params.k_ref)
         self._off = (0.0, 0.0, 0.0)
+        self._out = 0.0
 
-    def _estimate(self) -> None:
+    def _estimate(self, dt: float) -> None:
         """One RLS period on the last step's signals (in contact only)."""
         fd, fe, xd = self._sig
         s, iu = self._sign, self._inv_u
@@ -181,14 +195,17 @@ class AdaptiveRlsController(ForceController):
         f = s * (d[0] * fe[0] + d[1] * fe[1] + d[2] * fe[2])
         o = self._off                                       # the reference the plant is on
         r = sum(dk * (xk * iu + ok) for dk, xk, ok in zip(d, xd, o))
-        self.rls.update(f, r)
+        self.rls.update(f, r, dt)
 
     def _step(self, e, x, xdot, dt, active):
         if self._gate is None or self._gate.active:
+            self._out = 0.0
             if self._sig is not None:
-                self._estimate()
-        elif self.rls.n_updates or len(self.rls._r):
-            self.rls.reset()
+                self._estimate(dt)
+        else:
+            self._out += dt
+            if self._out >= self.params.reset_after and (self.rls.n_updates or self.rls._r):
+                self.rls.reset()
         self._gains.scale(self.rls.k / self.params.k_ref)
         xf = self.filter.step(e, dt)
         dx = self.law.step(e, xdot, dt, adapt=active)

@@ -60,7 +60,7 @@ def test_closed_loop_estimate_and_normalised_gains_on_a_spring_of_unknown_stiffn
     k_hat = states[-1]['k_hat'][0]
     assert k_hat == pytest.approx(k, rel=0.1)
     assert ctrl.law.p.alpha1 * k_hat * 1e-3 == pytest.approx(p.alpha1 * p.k_ref)
-    assert err[0] > 1.0 and err[-1] < 0.01
+    assert err[0] > 1.0 and err[-1] < 0.05
 
 
 def test_lag_biases_the_estimate_low():
