@@ -51,7 +51,7 @@ class AdaptiveRlsParams(AdaptiveParams):
     Defaults: the one gain set of docs/adaptive_rls.md.
     """
 
-    alpha1: float = param(80.0, 'α1 (u/(N s)) at k_ref, Eq. 11', **NONNEGATIVE)
+    alpha1: float = param(130.0, 'α1 (u/(N s)) at k_ref, Eq. 11', **NONNEGATIVE)
     beta1: float = param(0.005, 'β1 (u/(N^2 s)) at k_ref, Eq. 11', **NONNEGATIVE)
     lambda1: float = param(0.02, 'λ1 (1/(N u)) at k_ref, Eq. 11', **NONNEGATIVE)
     omega_v: float = param(0.0025, 'ωv (N s/u) of q = ωp e - ωv dx/dt', **NONNEGATIVE)
@@ -72,7 +72,7 @@ class AdaptiveRlsParams(AdaptiveParams):
     p0: float = param(1000.0, 'initial RLS covariance ((N/u)^2 per u^-2)', positive=True,
                       range=(0.0, None))
     p_max: float = param(1e6, 'bound of the RLS covariance', positive=True, range=(0.0, None))
-    reset_after: float = param(0.0, 'time (s) out of contact after which the estimate is '
+    reset_after: float = param(0.05, 'time (s) out of contact after which the estimate is '
                                'reset (0: at once; longer rides through contact chatter)',
                                **NONNEGATIVE)
     fall_time: float = param(0.0, 'time constant (s) of the fastest fall of the estimate '

@@ -76,10 +76,14 @@ def test_reset_out_of_contact():
     assert states[-1]['k_hat'][0] < 5e3                # estimated (k0 is 40 kN/m)
     xd = SURFACE + 0.01 * NORMAL                       # 10 mm out of the surface: Fe = 0
     zero = np.zeros(3)
-    ctrl.step(FD, zero, xd, xd, zero, zero, 1e-3)
+    k_hat = states[-1]['k_hat'][0]
+    n = int(round(ctrl.params.reset_after / 1e-3))     # 50 periods: rides through chatter
+    for _ in range(n - 1):
+        ctrl.step(FD, zero, xd, xd, zero, zero, 1e-3)
     s = ctrl.state()
-    assert s['contact'][0] == 0.0
-    assert s['k_hat'][0] == pytest.approx(40e3)        # back to k0 (N/m)
+    assert s['contact'][0] == 0.0 and s['k_hat'][0] == k_hat
+    ctrl.step(FD, zero, xd, xd, zero, zero, 1e-3)
+    assert ctrl.state()['k_hat'][0] == pytest.approx(40e3)   # back to k0 (N/m)
 
 
 def test_deterministic_to_the_bit():
