@@ -39,10 +39,10 @@ ENTRY_POINT_GROUP = 'tendon_finger.force_laws'
 #: the laws of this package, in the report's order
 BUILTIN_LAWS = MappingProxyType({
     'adaptive': AdaptiveImpedanceController,          # the paper, Eqs. 7-11
-    'adaptive_rls': AdaptiveRlsController,            # gains normalised by an RLS loop-stiffness estimate
     'classical': ClassicalImpedanceController,        # Eq. 8, ΔX = 0
     'jung': JungAdaptiveImpedanceController,          # Jung, Hsia & Bonitz 2004
     'seraji': SerajiAdaptiveAdmittanceController,     # Seraji 1994
+    'adaptive_rls': AdaptiveRlsController,            # gains normalised by an RLS loop-stiffness estimate
 })
 #: names a law cannot take: the other top-level parameters of the impedance_controller node
 RESERVED_NAMES = ('controller', 'desired_force', 'max_desired_force', 'control_dt', 'trajectory')

@@ -90,7 +90,7 @@ def test_set_params_keeps_the_state_and_takes_the_new_gains(name):
     for _ in range(50):
         b.step(*ARGS)
     np.testing.assert_array_equal(a.step(*ARGS), b.step(*ARGS))
-    gain = {'adaptive': {'beta1': 5.0}, 'classical': {'Kd': 50.0}, 'jung': {'eta': 0.01},
+    gain = {'adaptive': {'beta1': 5.0}, 'adaptive_rls': {'beta1': 5.0}, 'classical': {'Kd': 50.0}, 'jung': {'eta': 0.01},
             'seraji': {'alpha1': 5.0}}[name]
     a.set_params(make_params(name, dict(extra, **gain)))
     assert not np.array_equal(a.step(*ARGS), b.step(*ARGS))

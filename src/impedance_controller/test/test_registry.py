@@ -119,7 +119,7 @@ def fake_entry_points(monkeypatch):
 def test_entry_points_register_laws_and_refuse_broken_ones(fake_entry_points, capsys):
     fake_entry_points(hold=f'{__name__}:HoldLaw', nostep=f'{__name__}:NoStep',
                       missing='no_such_module_xyz:Law', adaptive=f'{__name__}:HoldLaw')
-    assert law_names() == ('adaptive', 'classical', 'jung', 'seraji', 'hold')
+    assert law_names() == ('adaptive', 'classical', 'jung', 'seraji', 'adaptive_rls', 'hold')
     assert law_class('hold') is HoldLaw and law_class('adaptive') is BUILTIN_LAWS['adaptive']
     err = capsys.readouterr().err
     assert "'nostep' not registered" in err and "'missing' not registered" in err
