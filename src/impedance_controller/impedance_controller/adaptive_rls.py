@@ -33,10 +33,8 @@ from dataclasses import dataclass
 
 from finger_core.validation import param
 
-from .adaptive import AdaptiveLaw, AdaptiveParams
-from .base import ForceController
+from .adaptive import AdaptiveImpedanceController, AdaptiveParams
 from .common import NONNEGATIVE, require
-from .impedance import ImpedanceFilter
 
 #: the fields of AdaptiveParams that Eq. 11 (``AdaptiveLaw.step``) reads
 _LAW_FIELDS = ('alpha1', 'beta1', 'lambda1', 'sigma1', 'sigma2', 'sigma3', 'omega_p',
@@ -148,7 +146,7 @@ class _ScaledGains:
         self.kp_max = b.kp_max / nu
 
 
-class AdaptiveRlsController(ForceController):
+class AdaptiveRlsController(AdaptiveImpedanceController):
     """Eq. 8 + Eq. 11 with its adaptation gains normalised by an RLS estimate of the loop
     stiffness along the force direction (module docstring).
 
@@ -161,13 +159,11 @@ class AdaptiveRlsController(ForceController):
 
     def __init__(self, params: AdaptiveRlsParams | None = None):
         params = AdaptiveRlsParams() if params is None else params
-        self.filter = ImpedanceFilter(params.Md, params.Bd, params.Kd, params.discretization)
         self.rls = StiffnessRls(params)
-        self.law = AdaptiveLaw(params)
         self._gains = _ScaledGains(params)
-        self.law.p = self._gains
         self._sig = None
-        super().__init__(params)
+        super().__init__(params)                # Eq. 8 filter, Eq. 11 law, reset
+        self.law.p = self._gains                # Eq. 11 reads the normalised gains
 
     def step_floats(self, fd, fe, xd, xe, xd_dot, xe_dot, dt: float, hold: bool = False,
                     motion_done: bool = False) -> tuple:
@@ -177,8 +173,7 @@ class AdaptiveRlsController(ForceController):
                                    motion_done=motion_done)
 
     def _reset(self):
-        self.filter.reset()
-        self.law.reset()
+        super()._reset()
         self.rls.reset()
         self._gains.scale(self.rls.k / self.params.k_ref)
         self._off = (0.0, 0.0, 0.0)
@@ -213,17 +208,14 @@ class AdaptiveRlsController(ForceController):
         return off
 
     def _set_params(self, p):
-        self.filter.set_gains(p.Md, p.Bd, p.Kd, p.discretization)
+        super()._set_params(p)
         k = self.rls.k
         self.rls = StiffnessRls(p)
         self.rls.k = min(max(k, p.k_min), p.k_max)
         self._gains = _ScaledGains(p)
-        self.law.set_params(p)
         self.law.p = self._gains
         self._gains.scale(self.rls.k / p.k_ref)
 
     def _state(self):
-        u, law = self._u, self.law
-        return {'xf': [v * u for v in self.filter.y], 'dx': [v * u for v in law.dx],
-                'g': [v * u for v in law.g], 'kp': [v * u for v in law.kp], 'kv': law.kv,
-                'q': law.q, 'k_hat': [self.rls.k / u], 'nu': [self.rls.k / self.params.k_ref]}
+        return dict(super()._state(), k_hat=[self.rls.k / self._u],
+                    nu=[self.rls.k / self.params.k_ref])
