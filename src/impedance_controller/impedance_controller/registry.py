@@ -28,6 +28,7 @@ from typing import Mapping
 from finger_core.errors import ConfigError
 
 from .adaptive import AdaptiveImpedanceController
+from .adaptive_rls import AdaptiveRlsController
 from .base import ForceController, LawParams
 from .classical import ClassicalImpedanceController
 from .jung import JungAdaptiveImpedanceController
@@ -41,6 +42,7 @@ BUILTIN_LAWS = MappingProxyType({
     'classical': ClassicalImpedanceController,        # Eq. 8, ΔX = 0
     'jung': JungAdaptiveImpedanceController,          # Jung, Hsia & Bonitz 2004
     'seraji': SerajiAdaptiveAdmittanceController,     # Seraji 1994
+    'adaptive_rls': AdaptiveRlsController,            # gains normalised by an RLS loop-stiffness estimate
 })
 #: names a law cannot take: the other top-level parameters of the impedance_controller node
 RESERVED_NAMES = ('controller', 'desired_force', 'max_desired_force', 'control_dt', 'trajectory')
