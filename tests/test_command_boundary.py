@@ -157,13 +157,15 @@ def test_far_future_command_is_refused_and_later_commands_still_accepted(tmp_pat
     from finger_bringup.scenario import load_scenario
     domain = unique_domain_id()
     bag = tmp_path / 'bag'
-    duration = 0.6
+    duration = 3.0
     with Probe(domain, 'intruder') as probe:
         probe.subscribe(Clock, '/clock', NEWEST)
-        pub = probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)
         with graph(domain, tmp_path, '--duration', duration, '--record', bag,
                    '-p', 'hand_sim_node:foreign_publishers:=warn',
                    '-p', 'hand_sim_node:expected_state_subscribers:=3') as (proc, lines):
+            # the intruder appears once the graph runs (a publisher on /tendon_commands before
+            # the start is another graph: the runner refuses to start, tests/test_domain.py)
+            pub = probe.publisher(JointState, '/tendon_commands', COMMAND_QOS)
             probe.wait_for(lambda: pub.get_subscription_count() >= 1 or proc.poll() is not None, 60,
                            'the simulator to match the intruder')
             probe.wait_for(lambda: probe.messages['/clock'] or proc.poll() is not None, 60, 'the first step')
