@@ -20,7 +20,7 @@ import numpy as np
 
 from finger_core.coupling import dtheta4_dtheta3
 from finger_core.kinematics import coupled_joints
-from finger_core.tendons import tendon_matrix
+from finger_core.tendons import tendon_displacement, tendon_matrix
 from hand_sim_node.simulator import FingerSimulator
 
 from .scenario import load_scenario
@@ -40,7 +40,7 @@ def push_stiffness(plant: str, surface: float = 80000.0, distance: float = 2e-4,
     """Static push test of ``plant``: ``{'along_normal': N/m, 'force': (F0, F1) N, 'travel': m}``."""
     sim = _simulator(plant, surface, distance, settle)
     q = coupled_joints(np.array(CONTACT_POSE))
-    sim.set_spool_command(sim.R.T @ q[:3])
+    sim.set_spool_command(tendon_displacement(sim.R, q[:3]))   # Eq. 18
     sim.set_joint_state(q)
     n = sim.contact_normal / np.linalg.norm(sim.contact_normal)
     steps = int(round(settle / sim.control_dt))
@@ -60,7 +60,7 @@ def free_modes(plant: str) -> list[tuple[float, float]]:
     sim = _simulator(plant, 10000.0, 0.0, 1.0)
     td = sim.config.tendons
     q = coupled_joints(np.array(CONTACT_POSE))
-    sim.set_spool_command(sim.R.T @ q[:3])
+    sim.set_spool_command(tendon_displacement(sim.R, q[:3]))   # Eq. 18
     sim.set_joint_state(q)
     full = np.zeros((sim.model.nv, sim.model.nv))
     mujoco.mj_fullM(sim.model, sim.data, full)
