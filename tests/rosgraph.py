@@ -155,10 +155,14 @@ class GraphProcess:
     """``python -m finger_bringup.graph <args>`` in the background, its output collected line
     by line (``lines``, ``text``); ``pid_of(node)`` from its 'all nodes up' line."""
 
-    def __init__(self, args, env):
+    def __init__(self, args, env, ignore_sigint: bool = False):
         import threading
+        # ignore_sigint: start it as a background job of a non-interactive shell would be
+        # (nohup ... &, some CI scripts): with SIGINT ignored, inherited by the runner
+        pre = (lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if ignore_sigint else None
         self.proc = subprocess.Popen([sys.executable, '-m', 'finger_bringup.graph', *map(str, args)], env=env,
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                     preexec_fn=pre)
         self.lines: list[str] = []
         self._reader = threading.Thread(target=lambda: self.lines.extend(iter(self.proc.stdout.readline, '')),
                                         daemon=True)

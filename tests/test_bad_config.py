@@ -222,3 +222,21 @@ def test_two_sigints_stop_the_runner_without_a_traceback(tmp_path):
     assert code == 130, run.text
     assert 'Traceback' not in run.text and 'KeyboardInterrupt' not in run.text, run.text
     assert 'interrupted: all nodes stopped' in run.text, run.text
+
+
+@pytest.mark.integration
+def test_sigint_stops_a_runner_that_was_started_with_sigint_ignored(tmp_path):
+    """A runner started in the background of a non-interactive shell inherits SIGINT ignored;
+    a SIGINT (what the tests and users send to stop a run) must still stop it and its nodes."""
+    import signal
+    from rosgraph import GraphProcess
+    run = GraphProcess(['contact_10k', '--mode', 'realtime', '--real-time-factor', '0.2', '--duration', '3600',
+                        '--run-dir', tmp_path / 'run'], ros_env(unique_domain_id()), ignore_sigint=True)
+    try:
+        run.wait_up()
+        run.proc.send_signal(signal.SIGINT)
+    finally:
+        code = run.finish(120)
+    assert code == 130, run.text
+    assert 'interrupted: all nodes stopped' in run.text, run.text
+    assert 'Traceback' not in run.text, run.text

@@ -383,8 +383,11 @@ def run_graph(scenario: Scenario, run_dir: str, record: str | None = None, log=p
     def on_signal(signum, frame):
         raise KeyboardInterrupt
 
+    # SIGINT explicitly too: a runner started in the background of a non-interactive shell
+    # (nohup ... &, a CI script) inherits SIGINT ignored, and Python then never raises
+    # KeyboardInterrupt: a Ctrl-C/SIGINT to such a runner did nothing
     old_term = signal.signal(signal.SIGTERM, on_signal)
-    old_int = signal.getsignal(signal.SIGINT)
+    old_int = signal.signal(signal.SIGINT, on_signal)
     try:
         try:
             runner.start()

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 import time
 
@@ -106,6 +107,9 @@ def main(argv=None) -> int:
         print('[sweep] --jobs: must be >= 1', file=sys.stderr)
         return 2
     out = ns.out or os.path.join('runs', 'sweep', ns.scenario.replace('/', '_'))
+    # Ctrl-C stops the sweep even when it was started in the background of a non-interactive
+    # shell, which starts it with SIGINT ignored
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         res = sweep(ns.scenario, ns.grid, out, ns.jobs, ns.engine, ns.duration, not ns.no_progress)
     except GridError as exc:
