@@ -17,6 +17,12 @@ afterwards (cheaply: see :meth:`PublisherWatch.check`):
   new endpoint is foreign.
 
 Each foreign endpoint is reported once, as ``(topic, node)``.
+
+An endpoint is listed before its node's name is discovered (rmw's
+``_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_``; seen for a restarted controller on a
+loaded machine). Such an endpoint is not judged until its name is known, for at most
+``UNKNOWN_GRACE`` calls; a restarted controller is judged by whether commands had stopped
+when its endpoint first appeared.
 """
 from __future__ import annotations
 
@@ -26,6 +32,12 @@ from typing import NamedTuple
 #: Every this many calls of :meth:`PublisherWatch.check` one topic's endpoints are listed
 #: even if its publisher count did not change.
 SWEEP = 10
+#: Calls of :meth:`PublisherWatch.check` an endpoint whose node name is not discovered yet is
+#: waited for before it is judged under that unknown name (a few seconds at the node's cadence).
+UNKNOWN_GRACE = 50
+#: What rmw reports as the node name of an endpoint whose participant's node info has not
+#: arrived yet.
+UNKNOWN_NAME = '_NODE_NAME_UNKNOWN_'
 
 
 class Foreign(NamedTuple):
@@ -52,6 +64,8 @@ class PublisherWatch:
         self.armed = False
         self._counts: dict[str, int] = {}
         self._turn = 0
+        #: topic -> {gid: (turn first seen, commands quiet then)} of endpoints with no name yet
+        self._pending: dict[str, dict] = {}
 
     def _allowed(self, name: str) -> bool:
         want = self.command_publisher
@@ -97,7 +111,8 @@ class PublisherWatch:
         sweep = topics[(self._turn // SWEEP) % len(topics)] if self._turn % SWEEP == 0 else None
         for topic in topics:
             n = self._node.count_publishers(topic)
-            if n == self._counts.get(topic) and topic != sweep:
+            pending = self._pending.setdefault(topic, {})
+            if n == self._counts.get(topic) and topic != sweep and not pending:
                 continue
             self._counts[topic] = n
             eps = self._endpoints(topic)
@@ -105,8 +120,12 @@ class PublisherWatch:
             for gid, name in eps.items():
                 if gid in known:
                     continue
+                first, quiet = pending.setdefault(gid, (self._turn, commands_quiet))
+                if UNKNOWN_NAME in name and self._turn - first < UNKNOWN_GRACE:
+                    continue                # judged once its node's name is discovered
+                del pending[gid]
                 known.add(gid)
-                if topic == self._cmd and commands_quiet and self._allowed(name):
+                if topic == self._cmd and (commands_quiet or quiet) and self._allowed(name):
                     self.notes.append(f'{topic}: new publisher {name} while commands had stopped: '
                                       'accepted as a restarted controller')
                     continue

@@ -78,3 +78,27 @@ def test_an_endpoint_replacing_another_is_found_by_the_sweep():
     for _ in range(SWEEP * (len(OWN) + 1)):
         found += w.check(False)
     assert found == [Foreign(CMD, '/intruder')]
+
+
+def test_a_restarted_controller_whose_name_is_not_discovered_yet_is_judged_once_it_is():
+    g = graph()
+    w = PublisherWatch(g, OWN, CMD, 'tendon_controller')
+    w.arm()
+    # the endpoint shows up before its node's name (a loaded machine): not judged yet ...
+    g.add(CMD, 4, '_NODE_NAME_UNKNOWN_', '_NODE_NAMESPACE_UNKNOWN_')
+    assert w.check(commands_quiet=True) == []
+    # ... and by the time the name arrives, the restarted controller already publishes
+    g.eps[CMD][-1].node_name, g.eps[CMD][-1].node_namespace = 'tendon_controller', '/'
+    assert w.check(commands_quiet=False) == [] and 'restarted' in w.notes[-1]
+
+
+def test_an_endpoint_that_never_gets_a_name_is_foreign_after_the_grace():
+    from hand_sim_node.publisher_watch import UNKNOWN_GRACE
+    g = graph()
+    w = PublisherWatch(g, OWN, CMD, 'tendon_controller')
+    w.arm()
+    g.add('/clock', 6, '_NODE_NAME_UNKNOWN_', '_NODE_NAMESPACE_UNKNOWN_')
+    found = []
+    for _ in range(UNKNOWN_GRACE + 1):
+        found += w.check(False)
+    assert found == [Foreign('/clock', '_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_')]
