@@ -73,6 +73,15 @@ def hold_graph_lock(domain: int):
     return fh, None
 
 
+def graph_lock_held(domain: int) -> bool:
+    """True if a graph runner of this machine holds ``domain`` (:func:`hold_graph_lock`)."""
+    fh, holder = hold_graph_lock(domain)
+    if fh is None:
+        return True
+    fh.close()
+    return False
+
+
 def release(domain: int) -> None:
     fh = _held.pop(domain, None)
     if fh is not None:
@@ -91,7 +100,7 @@ def lock_free_domain(is_free=lambda domain: True, ids=AUTO_IDS, start: int | Non
         fh = try_lock(domain)
         if fh is None:
             continue
-        if is_free(domain):
+        if not graph_lock_held(domain) and is_free(domain):
             _held[domain] = fh
             return domain
         fh.close()

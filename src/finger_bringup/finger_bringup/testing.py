@@ -51,13 +51,16 @@ def unique_domain_id() -> int:
     so concurrent test runs (other clones, CI jobs) never put two graphs on one domain. When
     every id is taken, the oldest id this process holds is reused (its graph is done).
     """
-    from .domain import AUTO_IDS, LOCK_DIR, try_lock
+    from .domain import AUTO_IDS, LOCK_DIR, graph_lock_held, try_lock
     for _ in range(len(AUTO_IDS)):
         domain = AUTO_IDS[next(_next) % len(AUTO_IDS)]
         if any(d == domain for d, _f in _held):
             continue
         f = try_lock(domain)
         if f is None:
+            continue
+        if graph_lock_held(domain):     # a graph runner started outside the tests runs there
+            f.close()
             continue
         _held.append((domain, f))
         return domain
